@@ -1,5 +1,5 @@
-"""Agent-steps per second of race_v0 (1, 8, 16 cars, torcs sensors) and predator_prey_v0
-(1v1 and 4v4), beside MPE simple_tag.
+"""Agent-steps per second of race_v0 (1, 8, 16 cars, torcs sensors), predator_prey_v0 (1v1 and
+4v4), rover_v0 and phototaxis_v0 (1 and 4 robots), beside MPE simple_tag.
 
 Run: ``python benchmarks/env_throughput.py [--steps 1000] [--repeats 3]``
 
@@ -11,8 +11,9 @@ are prepared before the clock starts):
 * ``random``: uniformly random actions, resetting whenever the episode ends (cars crash
   into the walls within seconds, so resets are part of the cost).
 
-predator_prey_v0 is timed by ``benchmarks/predator_prey_throughput.py``'s functions (BBR and
-random actions, ``obstacles`` arena); that script alone also covers the other arenas.
+predator_prey_v0, rover_v0 and phototaxis_v0 are timed by the functions of their own scripts
+(``benchmarks/predator_prey_throughput.py``, ``rover_throughput.py``, ``phototaxis_throughput.py``:
+BBR and random actions), which alone also cover their other configurations.
 
 When ``mpe2`` is installed, MPE ``simple_tag_v4`` (4 agents, random actions, resetting at
 the end of each episode) is timed in the same run and the ratios are printed. This machine
@@ -27,12 +28,14 @@ import sys
 import time
 from pathlib import Path
 
-
 from baselines.bbr.race import RaceBBR
 from robo_arena import race_v0
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from predator_prey_throughput import _time_actions as time_actions, predator_prey, random_pool  # noqa: E402
+from phototaxis_throughput import phototaxis  # noqa: E402
+from predator_prey_throughput import predator_prey  # noqa: E402
+from rover_throughput import rover  # noqa: E402
+from timing import mpe_simple_tag, random_pool, time_actions  # noqa: E402
 
 
 def _time_replay(env, seed: int, recorded: list[dict]) -> float:
@@ -69,15 +72,6 @@ def race_random(n_cars: int, steps: int, repeats: int) -> float:
     return statistics.median(_time_random(env, steps, seed) for seed in range(repeats))
 
 
-def mpe_simple_tag(steps: int, repeats: int) -> float | None:
-    try:
-        from mpe2 import simple_tag_v4
-    except ImportError:
-        return None
-    env = simple_tag_v4.parallel_env(max_cycles=25, continuous_actions=False)
-    return statistics.median(_time_random(env, steps, seed) for seed in range(repeats))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1000, help="environment steps per timed run")
@@ -103,6 +97,14 @@ def main() -> None:
         if mpe:
             line += f"   (x{bbr / mpe:.2f} / x{random_actions / mpe:.2f} of MPE simple_tag)"
         print(line, flush=True)
+    for name, timer in (("rover_v0", rover), ("phototaxis_v0", phototaxis)):
+        for n in (1, 4):
+            bbr = timer(n, args.steps, args.repeats, "bbr")
+            random_actions = timer(n, args.steps, args.repeats, "random")
+            line = f"{name} {n} robot(s): bbr {bbr:10,.0f}   random {random_actions:10,.0f} agent-steps/s"
+            if mpe:
+                line += f"   (x{bbr / mpe:.2f} / x{random_actions / mpe:.2f} of MPE simple_tag)"
+            print(line, flush=True)
 
 
 if __name__ == "__main__":

@@ -17,66 +17,21 @@ printed. This machine is shared and noisy: compare the ratios, not the absolute 
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
-
-import numpy as np
+import sys
+from pathlib import Path
 
 from baselines.bbr.predator_prey import TeamPolicy
 from robo_arena import predator_prey_v0
 
-
-def _time_actions(env, seed: int, pool: list[dict]) -> float:
-    env.reset(seed=seed)
-    agent_steps = 0
-    start = time.perf_counter()
-    for actions in pool:
-        if not env.agents:
-            env.reset()
-        live = {agent: actions[agent] for agent in env.agents}
-        env.step(live)
-        agent_steps += len(live)
-    return agent_steps / (time.perf_counter() - start)
-
-
-
-def random_pool(env, steps: int, seed: int) -> list[dict]:
-    rng = np.random.default_rng(seed)
-    for agent in env.possible_agents:
-        env.action_space(agent).seed(int(rng.integers(2**31)))
-    return [{agent: env.action_space(agent).sample() for agent in env.possible_agents} for _ in range(steps)]
-
-
-def bbr_pool(env, steps: int, seed: int) -> list[dict]:
-    """The BBR teams' actions of ``steps`` cycles (zeros for robots that left the epoch)."""
-    policy = TeamPolicy.for_env(env)
-    observations, _ = env.reset(seed=seed)
-    policy.reset()
-    pool = []
-    for _ in range(steps):
-        if not env.agents:
-            observations, _ = env.reset()
-            policy.reset()
-        actions = policy({agent: observations[agent] for agent in env.agents})
-        pool.append({agent: actions.get(agent, np.zeros(2, np.float32)) for agent in env.possible_agents})
-        observations, *_ = env.step(actions)
-    return pool
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import median_rate, mpe_simple_tag, random_pool, recorded_pool  # noqa: E402
 
 
 def predator_prey(n: int, arena: str, steps: int, repeats: int, kind: str) -> float:
     env = predator_prey_v0.parallel_env(n_predators=n, n_prey=n, arena=arena)
-    make_pool = bbr_pool if kind == "bbr" else random_pool
-    pool = make_pool(env, steps, 0)  # replayed from the same seed, so the BBR epochs repeat exactly
-    return statistics.median(_time_actions(env, 0, pool) for _ in range(repeats))
-
-
-def mpe_simple_tag(steps: int, repeats: int) -> float | None:
-    try:
-        from mpe2 import simple_tag_v4
-    except ImportError:
-        return None
-    env = simple_tag_v4.parallel_env(max_cycles=25, continuous_actions=False)
-    return statistics.median(_time_actions(env, seed, random_pool(env, steps, seed)) for seed in range(repeats))
+    # the BBR's actions are replayed from the seed they were recorded on, so its epochs repeat exactly
+    pool = recorded_pool(env, TeamPolicy.for_env(env), steps, 0) if kind == "bbr" else random_pool(env, steps, 0)
+    return median_rate(env, pool, repeats)
 
 
 def main() -> None:

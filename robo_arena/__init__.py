@@ -14,6 +14,8 @@ __version__ = "0.1.0"
 _ENVIRONMENTS = {
     "robo_arena/Race-v0": "robo_arena.race_v0",
     "robo_arena/PredatorPrey-v0": "robo_arena.predator_prey_v0",
+    "robo_arena/Rover-v0": "robo_arena.rover_v0",
+    "robo_arena/Phototaxis-v0": "robo_arena.phototaxis_v0",
 }
 
 

@@ -1,16 +1,13 @@
 """predator_prey_v0 passes PettingZoo's API, seed and render tests in every arena, 1v1 and 2v2,
 with and without light sensors."""
 
-import functools
-import warnings
-
 import numpy as np
 import pettingzoo
 import pytest
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test
 
 import robo_arena  # noqa: F401  (registers the environments)
 from robo_arena import predator_prey_v0
+from tests.env_suite import PETTINGZOO_CHECKS
 
 CONFIGS = [
     dict(arena=arena, n_predators=n, n_prey=n, light_sensors=light)
@@ -24,30 +21,10 @@ def _id(config):
     return f"{config['arena']}-{config['n_predators']}v{config['n_prey']}-{'light' if config['light_sensors'] else 'nolight'}"
 
 
+@pytest.mark.parametrize("check", PETTINGZOO_CHECKS.values(), ids=list(PETTINGZOO_CHECKS))
 @pytest.mark.parametrize("config", CONFIGS, ids=_id)
-def test_parallel_api(config):
-    env = predator_prey_v0.parallel_env(**config)
-    parallel_api_test(env, num_cycles=250)
-    env.close()
-
-
-@pytest.mark.parametrize("config", CONFIGS, ids=_id)
-def test_aec_api(config):
-    env = predator_prey_v0.env(**config)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        api_test(env, num_cycles=100)
-    env.close()
-
-
-@pytest.mark.parametrize("config", CONFIGS, ids=_id)
-def test_render(config):
-    render_test(functools.partial(predator_prey_v0.env, **config))
-
-
-@pytest.mark.parametrize("config", CONFIGS, ids=_id)
-def test_parallel_seed_test_passes(config):
-    parallel_seed_test(functools.partial(predator_prey_v0.parallel_env, **config), num_cycles=50)
+def test_passes_the_pettingzoo_test(config, check):
+    check(predator_prey_v0, config)
 
 
 def test_registry_make():

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from robo_arena import predator_prey_v0
+from tests.env_suite import BAD_WHEEL_ACTIONS, assert_error_names
 
 
 @pytest.mark.parametrize(
@@ -25,11 +26,7 @@ from robo_arena import predator_prey_v0
     ],
 )
 def test_bad_constructor_arguments(kwargs, error, words):
-    with pytest.raises(error) as excinfo:
-        predator_prey_v0.parallel_env(**kwargs)
-    message = str(excinfo.value)
-    for word in words:
-        assert word in message, f"{word!r} missing from {message!r}"
+    assert_error_names(error, words, predator_prey_v0.parallel_env, **kwargs)
 
 
 def _ready_env(**kwargs):
@@ -44,10 +41,7 @@ def _actions(**overrides):
     return actions
 
 
-@pytest.mark.parametrize(
-    "bad", [np.array([np.nan, 0.5]), np.array([0.0, np.inf]), np.array([0.5]), np.zeros((2, 2)), "fast"],
-    ids=["nan", "inf", "short", "wrong-shape", "text"],
-)
+@pytest.mark.parametrize("bad", BAD_WHEEL_ACTIONS.values(), ids=list(BAD_WHEEL_ACTIONS))
 def test_bad_actions_name_the_agent(bad):
     env = _ready_env()
     with pytest.raises(ValueError, match="prey_0"):
@@ -95,16 +89,14 @@ def test_step_after_the_epoch_ended_raises():
         ({"start": {"predator_0": (0.3, 0.3, 0.0)}}, ValueError, ["prey_0", "missing"]),
         ({"start": {"predator_0": (0.3, 0.3), "prey_0": (0.5, 0.3, 0.0)}}, ValueError, ["predator_0", "heading"]),
         ({"start": {"predator_0": (0.3, np.nan, 0), "prey_0": (0.5, 0.3, 0.0)}}, ValueError, ["predator_0"]),
+        ({"start": {"predator_0": "here", "prey_0": (0.5, 0.3, 0.0)}}, ValueError, ["predator_0", "heading"]),
         ({"swap_start": True}, ValueError, ["swap_start", "swap_starts"]),
         ({"swap_starts": "yes"}, TypeError, ["swap_starts"]),
     ],
 )
 def test_bad_reset_options(options, error, words):
     env = predator_prey_v0.parallel_env()
-    with pytest.raises(error) as excinfo:
-        env.reset(seed=0, options=options)
-    for word in words:
-        assert word in str(excinfo.value)
+    assert_error_names(error, words, env.reset, seed=0, options=options)
 
 
 def test_start_inside_a_box_is_rejected():

@@ -55,6 +55,7 @@ __all__ = [
     "segment_distances",
     "nearest_segment_distance",
     "SegmentCuller",
+    "ray_circle_distance",
 ]
 
 _EPS_T = 1e-9  # metres: |t| < _EPS_T counts as a hit at distance 0
@@ -761,3 +762,16 @@ class SegmentCuller:
             raise ValueError("station_index must have shape (C,) matching origins")
         return _cast_core(o[:, 0], o[:, 1], dx, dy, self._table, r, cand, need_index=return_index)
 
+
+# ------------------------------------------------------------------ round bodies
+def ray_circle_distance(origins: np.ndarray, directions: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
+    """(R, C) distance along each unit ray (origins and directions (R, 2)) to each circle of
+    ``radius`` at ``centres`` (C, 2): inf if missed, 0 if the ray starts inside."""
+    w = origins[:, None, :] - centres[None, :, :]  # (R, C, 2)
+    b = np.einsum("rck,rk->rc", w, directions)
+    c = np.einsum("rck,rck->rc", w, w) - radius * radius
+    disc = b * b - c
+    with np.errstate(invalid="ignore"):
+        t = -b - np.sqrt(disc)
+    t = np.where((disc >= 0.0) & (t >= 0.0), t, np.inf)
+    return np.where(c <= 0.0, 0.0, t)

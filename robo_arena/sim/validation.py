@@ -7,6 +7,7 @@ the value that was given and what is allowed, as SPEC section 8 asks.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from collections.abc import Iterable, Mapping
 from typing import Any
@@ -63,6 +64,50 @@ def _check_bounds(name: str, value: Any, low: float | None, high: float | None) 
         lo = "-inf" if low is None else low
         hi = "inf" if high is None else high
         raise ValueError(f"{name}={value!r} is out of range; allowed: {lo} to {hi}")
+
+
+def check_reset_options(options: Any, allowed: tuple[str, ...], owner: str, cutoff: float) -> None:
+    """Check that reset ``options`` is a dict and that none of its keys is a near-miss of one of ``allowed``.
+
+    Other keys are ignored (wrappers and PettingZoo's own tests pass their own), but a key that
+    ``difflib`` finds within ``cutoff`` of one of ours is surely a typo: ValueError names it,
+    the option meant and the allowed ones. ``owner`` (the environment's name) starts the messages.
+    """
+    if not isinstance(options, Mapping):
+        raise TypeError(f"{owner}: options must be a dict, got {type(options).__name__}")
+    for key in options:
+        close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=cutoff)
+        if key not in allowed and close:
+            raise ValueError(f"{owner}: unknown reset option {key!r}; did you mean {close[0]!r}? "
+                             f"allowed: {list(allowed)}")
+
+
+def parse_start_option(start: Any, agents: list[str]) -> np.ndarray:
+    """``options["start"]``, a dict ``{agent: (x, y, heading)}`` for every one of ``agents``, as an
+    (n, 3) float64 array in ``agents`` order.
+
+    TypeError if it is not a dict; ValueError for a missing or unknown agent, or a pose that is
+    not three finite numbers. Whether the poses are free (walls, boxes, other robots) is the
+    simulation's check.
+    """
+    if not isinstance(start, Mapping):
+        raise TypeError("options['start'] must be a dict {agent: (x, y, heading)}")
+    missing = [a for a in agents if a not in start]
+    extra = sorted(set(start) - set(agents))
+    if missing or extra:
+        raise ValueError(
+            f"options['start'] needs (x, y, heading) for every agent: missing {missing}, unknown {extra}"
+        )
+    rows = []
+    for agent in agents:
+        try:
+            row = np.asarray(start[agent], dtype=np.float64)
+        except (TypeError, ValueError):
+            row = np.zeros(0)
+        if row.shape != (3,) or not np.isfinite(row).all():
+            raise ValueError(f"options['start'][{agent!r}] must be finite (x, y, heading), got {start[agent]!r}")
+        rows.append(row)
+    return np.stack(rows)
 
 
 def check_actions(

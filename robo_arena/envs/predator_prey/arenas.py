@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robo_arena.sim.robots import rectangle_clearance, square_corners
+
 OBSTACLE_SIDE = 0.2  # fraction of the arena side
 OBSTACLE_CENTRES = ((0.5, 0.27), (0.5, 0.73))  # fractions of the arena side (Fig. 1B)
 START_X = (0.15, 0.85)  # fractions: side A (predators by default), side B (prey)
@@ -39,8 +41,8 @@ class Arena:
 
     def segments(self) -> tuple[np.ndarray, np.ndarray]:
         """End points (M, 2), (M, 2) of every wall face and box edge, for the ray caster."""
-        corners = [_square(0.0, 0.0, self.size, self.size)]
-        corners += [_square(*box) for box in self.boxes]
+        corners = [square_corners(0.0, 0.0, self.size, self.size)]
+        corners += [square_corners(*box) for box in self.boxes]
         quads = np.stack(corners)  # (1 + k, 4, 2)
         seg_a = quads.reshape(-1, 2)
         seg_b = np.roll(quads, -1, axis=1).reshape(-1, 2)
@@ -50,24 +52,11 @@ class Arena:
         """(k, 4, 2) corners of the boxes (counter-clockwise)."""
         if len(self.boxes) == 0:
             return np.zeros((0, 4, 2))
-        return np.stack([_square(*box) for box in self.boxes])
+        return np.stack([square_corners(*box) for box in self.boxes])
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """(K,) metres from each point to the nearest wall or box surface (< 0 inside a box)."""
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        wall = np.minimum(np.minimum(p[:, 0], self.size - p[:, 0]), np.minimum(p[:, 1], self.size - p[:, 1]))
-        if len(self.boxes) == 0:
-            return wall
-        b = self.boxes[None, :, :]
-        dx = np.maximum(b[..., 0] - p[:, None, 0], p[:, None, 0] - b[..., 2])
-        dy = np.maximum(b[..., 1] - p[:, None, 1], p[:, None, 1] - b[..., 3])
-        outside = np.hypot(np.maximum(dx, 0.0), np.maximum(dy, 0.0))
-        inside = np.minimum(np.maximum(dx, dy), 0.0)
-        return np.minimum(wall, (outside + inside).min(axis=1))
-
-
-def _square(xmin: float, ymin: float, xmax: float, ymax: float) -> np.ndarray:
-    return np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]], dtype=np.float64)
+        return rectangle_clearance(points, self.size, self.size, self.boxes)
 
 
 def start_slots(size: float, n: int, side: int) -> np.ndarray:

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Mapping
-
 import numpy as np
 from gymnasium import spaces
 
@@ -12,7 +9,7 @@ from robo_arena.envs.predator_prey.config import PredatorPreyConfig
 from robo_arena.envs.predator_prey.rendering import PredatorPreyRenderer
 from robo_arena.envs.predator_prey.simulation import PredatorPreySimulation
 from robo_arena.sim.parallel_env import SimulationEnv
-from robo_arena.sim.validation import check_action_batch, config_from_kwargs
+from robo_arena.sim.validation import check_reset_options, config_from_kwargs, parse_start_option
 
 RESET_OPTIONS = ("swap_starts", "start")
 
@@ -132,70 +129,30 @@ class PredatorPreyEnv(SimulationEnv):
         swap, starts = self._parse_options(options)
         self._seed(seed)
         self.sim.reset(self.np_random, swap_starts=swap, starts=starts)
-        self.agents = list(self.possible_agents)
-        observations = self.sim.observe()
-        obs = {agent: observations[i] for i, agent in enumerate(self.agents)}
-        if self.render_mode == "human":
-            self.render()
-        return obs, self._infos(self.agents)
+        return self._start_episode()
 
     def _parse_options(self, options) -> tuple[bool, np.ndarray | None]:
         if options is None:
             return False, None
-        if not isinstance(options, Mapping):
-            raise TypeError(f"predator_prey_v0: options must be a dict, got {type(options).__name__}")
-        # Other keys are ignored (wrappers and PettingZoo's own tests pass their own), but a
-        # near-miss of ours is surely a typo.
-        for key in options:
-            close = difflib.get_close_matches(str(key), RESET_OPTIONS, n=1, cutoff=0.8)
-            if key not in RESET_OPTIONS and close:
-                raise ValueError(f"predator_prey_v0: unknown reset option {key!r}; did you mean {close[0]!r}? "
-                                 f"allowed: {list(RESET_OPTIONS)}")
+        check_reset_options(options, RESET_OPTIONS, "predator_prey_v0", cutoff=0.8)
         swap = options.get("swap_starts", False)
         if not isinstance(swap, (bool, np.bool_)):
             raise TypeError(f"options['swap_starts'] must be True or False, got {swap!r}")
         start = options.get("start")
         if start is None:
             return bool(swap), None
-        if not isinstance(start, Mapping):
-            raise TypeError("options['start'] must be a dict {agent: (x, y, heading)}")
-        missing = [a for a in self.possible_agents if a not in start]
-        extra = sorted(set(start) - set(self.possible_agents))
-        if missing or extra:
-            raise ValueError(
-                f"options['start'] needs (x, y, heading) for every agent: missing {missing}, unknown {extra}"
-            )
-        rows = []
-        for agent in self.possible_agents:
-            row = np.asarray(start[agent], dtype=np.float64)
-            if row.shape != (3,) or not np.isfinite(row).all():
-                raise ValueError(f"options['start'][{agent!r}] must be finite (x, y, heading), got {start[agent]!r}")
-            rows.append(row)
-        return bool(swap), np.stack(rows)
+        return bool(swap), parse_start_option(start, self.possible_agents)
 
     def step(self, actions: dict):
-        self._check_can_step()
-        stepping = self.agents
-        batch = check_action_batch(actions, stepping, self.possible_agents, self._action_space)
+        stepping, rows, commands = self._step_commands(actions, 2)
         sim = self.sim
-        rows = [self.agent_index[agent] for agent in stepping]
-        commands = np.zeros((sim.n, 2))
-        commands[rows] = batch
         events = sim.step(commands)
         observations = sim.observe()
-        reward = events.reward.tolist()
         all_caught = not sim.alive[~sim.is_predator].any()
         ended = (sim.captured | (sim.is_predator & all_caught)).tolist()
         truncate_all = sim.steps >= self.config.max_cycles
-        obs = {agent: observations[i] for agent, i in zip(stepping, rows)}
-        rewards = {agent: reward[i] for agent, i in zip(stepping, rows)}
-        terminations = {agent: ended[i] for agent, i in zip(stepping, rows)}
-        truncations = {agent: truncate_all and not ended[i] for agent, i in zip(stepping, rows)}
-        infos = self._infos(stepping)
-        self.agents = [] if events.episode_over else [a for a, i in zip(stepping, rows) if not ended[i]]
-        if self.render_mode == "human":
-            self.render()
-        return obs, rewards, terminations, truncations, infos
+        return self._step_results(stepping, rows, observations, events.reward.tolist(), ended,
+                                  truncate_all, events.episode_over)
 
     def _infos(self, agents: list[str]) -> dict:
         sim = self.sim

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robo_arena.sim.raycast import cast_rays
+from robo_arena.sim.raycast import cast_rays, ray_circle_distance
 
 N_IR = 8
 N_PIXELS = 10
@@ -58,18 +58,6 @@ def sensor_origins(position: np.ndarray, heading: np.ndarray, radius: float) -> 
     angle = heading[:, None] + SENSOR_POSITION_ANGLES
     origins = position[:, None, :] + radius * np.stack([np.cos(angle), np.sin(angle)], axis=-1)
     return origins, heading[:, None] + SENSOR_DIRECTIONS
-
-
-def ray_circle_distance(origins: np.ndarray, directions: np.ndarray, centres: np.ndarray, radius: float) -> np.ndarray:
-    """(R, C) distance along each unit ray to each circle (inf if missed, 0 if starting inside)."""
-    w = origins[:, None, :] - centres[None, :, :]  # (R, C, 2)
-    b = np.einsum("rck,rk->rc", w, directions)
-    c = np.einsum("rck,rck->rc", w, w) - radius * radius
-    disc = b * b - c
-    with np.errstate(invalid="ignore"):
-        t = -b - np.sqrt(disc)
-    t = np.where((disc >= 0.0) & (t >= 0.0), t, np.inf)
-    return np.where(c <= 0.0, 0.0, t)
 
 
 def ir_readings(

@@ -17,20 +17,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pymunk
 
 from robo_arena.envs.predator_prey import sensors
 from robo_arena.envs.predator_prey.arenas import Arena, make_arena, start_slots
 from robo_arena.envs.predator_prey.config import PredatorPreyConfig
 from robo_arena.sim import drive
-from robo_arena.sim.world import ROBOT, WALL, BodyStates, ContactLog, add_static_segments, make_space
+from robo_arena.sim.robots import NO_COLLISION, build_robot_space, check_starts_apart
 
 CYCLE = 0.1  # s, one motor cycle (the Khepera's and YAKS' usual 100 ms control period)
 SUBSTEPS = 2  # physics steps per cycle: a robot moves at most 4 mm per physics step
 WALL_RADIUS = 0.01  # m, half thickness of the walls (their inner faces are at 0 and L)
 COLLISION_SLOP = 0.0005  # m of overlap pymunk tolerates (its default, 0.1, is for metre-sized bodies)
-NO_COLLISION = pymunk.ShapeFilter(categories=0, mask=0)
-ROBOT_FILTER = pymunk.ShapeFilter(categories=ROBOT, mask=WALL | ROBOT)
 
 
 @dataclass
@@ -108,39 +105,13 @@ class PredatorPreySimulation:
                 f"options['start'] puts {names[i]} at {pose[i, :2].tolist()}, where its body ({r} m radius) "
                 f"overlaps a wall or box; allowed: x and y in [{r}, {self.arena.size - r}] clear of the boxes"
             )
-        gap = np.hypot(*(pose[:, None, :2] - pose[None, :, :2]).transpose(2, 0, 1)) + np.eye(self.n) * 1e9
-        i, j = np.unravel_index(np.argmin(gap), gap.shape)
-        if gap[i, j] < 2 * r:
-            raise ValueError(f"options['start'] puts {names[i]} and {names[j]} closer than a robot diameter ({2 * r} m)")
+        check_starts_apart(pose, names, r)
 
     def _build_space(self, pose: np.ndarray) -> None:
-        spec, size = self.spec, self.arena.size
-        self.space = make_space(collision_slop=COLLISION_SLOP)
-        r = WALL_RADIUS
-        corners = np.array([[-r, -r], [size + r, -r], [size + r, size + r], [-r, size + r]])
-        add_static_segments(self.space, corners, np.roll(corners, -1, axis=0), r, category=WALL, friction=0.2)
-        for box in self.arena.box_corners():
-            shape = pymunk.Poly(self.space.static_body, [tuple(map(float, c)) for c in box])
-            shape.friction = 0.2
-            shape.collision_type = WALL
-            shape.filter = pymunk.ShapeFilter(categories=WALL)
-            self.space.add(shape)
-        self.bodies: list[pymunk.Body] = []
-        self.shapes: list[pymunk.Circle] = []
-        for x, y, heading in pose:
-            body = pymunk.Body(spec.mass, spec.moment)
-            body.position = (float(x), float(y))
-            body.angle = float(heading)
-            shape = pymunk.Circle(body, spec.radius)
-            shape.friction = 0.2
-            shape.collision_type = ROBOT
-            shape.filter = ROBOT_FILTER
-            self.space.add(body, shape)
-            self.bodies.append(body)
-            self.shapes.append(shape)
-        self.body_index = {body: i for i, body in enumerate(self.bodies)}
-        self.contacts = ContactLog(self.space, [(ROBOT, WALL), (ROBOT, ROBOT)])
-        self.states = BodyStates(self.space, self.n)
+        size = self.arena.size
+        world = build_robot_space(size, size, self.arena.box_corners(), pose, self.spec, WALL_RADIUS, COLLISION_SLOP)
+        self.space, self.bodies, self.shapes = world.space, world.bodies, world.shapes
+        self.body_index, self.contacts, self.states = world.body_index, world.contacts, world.states
 
     # ------------------------------------------------------------------- step
     def step(self, commands: np.ndarray) -> StepEvents:

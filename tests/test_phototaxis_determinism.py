@@ -1,0 +1,51 @@
+"""Same seed, same trajectory: bit for bit, across resets and processes."""
+
+import numpy as np
+import pytest
+
+from robo_arena import phototaxis_v0
+from tests.env_suite import assert_reset_with_seed_restores_the_start, rollout_digests_in_another_process
+from tests.rollout_hash import seeded_rollout_digest
+
+ROLLOUT_CONFIGS = {
+    "angle": dict(n_robots=4, action_type="angle", reward="progress", max_steps=80),
+    "wheels": dict(n_robots=3, action_type="wheels", reward="fitness", max_steps=80),
+}
+
+
+def rollout_digest(seed: int, action_type: str = "angle", steps: int = 300) -> str:
+    """SHA-256 of every observation, reward, flag, info and state of a seeded random rollout.
+
+    The run resets without a new seed whenever it ends, so the steps cross several layouts
+    and exercise the environment's own generator too.
+    """
+    env = phototaxis_v0.parallel_env(**ROLLOUT_CONFIGS[action_type])
+    return seeded_rollout_digest(env, seed, steps, _random_actions)
+
+
+def _random_actions(env, action_rng) -> dict:
+    """Uniform in [-1.2, 1.2], so some actions are clipped."""
+    return {agent: action_rng.uniform(-1.2, 1.2, env.sim.action_dim) for agent in env.agents}
+
+
+@pytest.mark.parametrize("action_type", ["angle", "wheels"])
+def test_same_seed_same_rollout_in_one_process(action_type):
+    assert rollout_digest(7, action_type) == rollout_digest(7, action_type)
+
+
+def test_same_seed_same_rollout_in_another_process():
+    digests = rollout_digests_in_another_process("tests.test_phototaxis_determinism", (7, "angle"), (7, "wheels"))
+    assert digests == [rollout_digest(7, "angle"), rollout_digest(7, "wheels")]
+
+
+def test_different_seed_different_rollout():
+    assert rollout_digest(7, steps=50) != rollout_digest(8, steps=50)
+
+
+def test_reset_with_seed_restores_the_start():
+    env = phototaxis_v0.parallel_env(n_robots=2)
+    env.reset(seed=11)
+    layout = env.sim.layout
+    assert_reset_with_seed_restores_the_start(env, np.array([0.3]))
+    np.testing.assert_array_equal(env.sim.layout.boxes, layout.boxes)
+    np.testing.assert_array_equal(env.sim.layout.light, layout.light)

@@ -9,10 +9,23 @@ gained a metre in 5 s (a stuck race, seed 000's time limit).
 * ``ga-seed003``: seed 003's GA (10 cars a generation, the two longest survivors are the
   parents), lasers7 sensors, discrete actions, an 8-64-64-2 sigmoid network (their 2x64).
 * ``rankga-seed000``: seed 000's RankGA (80 individuals, 8 cars per race), torcs sensors,
-  manual gearbox, the 60-10-5 network; ranked by distance, then time.
+  manual gearbox, the 60-10-5 network; ranked by distance, then time. ``rankga-seed000-k1``,
+  ``-k2``, ``-k4``, ``-k16``: the same with 1, 2, 4, 16 cars per race (seed 000 Table 4, on
+  ``race-cars-per-race-v0``).
 * ``ga-seed004`` (hunt-v0): seed 004's GA evolving the predator's recurrent network against the
   BBR prey (a population of 20 instead of 100, 2 epochs per genome instead of 4, to fit a
-  laptop budget); its best genome is what the monitor evaluates.
+  laptop budget); its best genome is what the monitor evaluates. On ``evade-v0`` the same GA
+  evolves the prey against the BBR predator.
+* ``ga-seed002`` (rover-route-v0): seed 002's GA (80 genomes, elite 12, crossover 0.9, mutation
+  0.03) on its [10, 10, 10, 10, 2] MLP over the ``front6`` sensors; a genome plays one episode
+  with the beacon lit and one unlit and scores the sum of their Eq. 1-3 fitness.
+* ``ga-seed001-trnn``, ``ga-seed001-pnn`` (phototaxis-v0): seed 001's GA (30 genotypes, mutation
+  rate 0.5, PARTIAL mutation) on its recurrent TRNN with pre-selected signs (PRESEL, the paper's
+  best configuration) or its plastic PNN (random init); one episode on a new layout per genome
+  and generation, fitness Eq. 2, the idealised deviation-angle action.
+* ``coevolution-seed004`` (hunt-v0, evade-v0): seed 004's co-evolution of both sides (depth-1
+  hall of fame); every epoch of either population is charged, the task's side's latest
+  champion is evaluated.
 """
 
 from __future__ import annotations
@@ -64,7 +77,7 @@ class NeuroEvolutionMethod:
             for start in range(0, len(genomes), setup.cars_per_race):
                 group = genomes[start : start + setup.cars_per_race]
                 d, t = self._race(env, network, group, int(rng.integers(2**31)))
-                race_length = task.target * env.unwrapped.sim.track.length  # laps to success, in metres
+                race_length = env.unwrapped.config.max_laps * env.unwrapped.sim.track.length
                 distance[start : start + len(group)] = np.minimum(d, race_length)
                 time[start : start + len(group)] = t
             algorithm.tell(np.column_stack([distance, -time]) if self._criteria else distance)
@@ -108,14 +121,32 @@ def ga_seed003() -> NeuroEvolutionMethod:
     )
 
 
-def rankga_seed000() -> NeuroEvolutionMethod:
-    setup = _Setup("torcs", "continuous", "manual", (10,), 5, 8)
-    return NeuroEvolutionMethod("rankga-seed000", setup, lambda n, rng: RankGA(n, rng), race_torcs_actions, criteria=True)
+def rankga_seed000(cars_per_race: int = 8) -> NeuroEvolutionMethod:
+    setup = _Setup("torcs", "continuous", "manual", (10,), 5, cars_per_race)
+    name = "rankga-seed000" if cars_per_race == 8 else f"rankga-seed000-k{cars_per_race}"
+    return NeuroEvolutionMethod(name, setup, lambda n, rng: RankGA(n, rng), race_torcs_actions, criteria=True)
 
 
-class GenomePredator:
-    """One evolved predator genome as a controller (``reset(n)``, batched ``act(obs)``), the
-    interface the hunt-v0 evaluation and :class:`baselines.bbr.predator_prey.TeamPolicy` use."""
+def rankga_seed000_k1() -> NeuroEvolutionMethod:
+    return rankga_seed000(1)
+
+
+def rankga_seed000_k2() -> NeuroEvolutionMethod:
+    return rankga_seed000(2)
+
+
+def rankga_seed000_k4() -> NeuroEvolutionMethod:
+    return rankga_seed000(4)
+
+
+def rankga_seed000_k16() -> NeuroEvolutionMethod:
+    return rankga_seed000(16)
+
+
+class GenomeRobot:
+    """One evolved predator-prey genome as a controller (``reset(n)``, batched ``act(obs)``), the
+    interface the hunt-v0 / evade-v0 evaluations and :class:`baselines.bbr.predator_prey.TeamPolicy`
+    use."""
 
     def __init__(self, network, genome: np.ndarray):
         self.network = network
@@ -130,11 +161,28 @@ class GenomePredator:
         return differential_drive(outputs[0], output_range=(-0.5, 0.5))
 
 
+
+def _play_pairing(env, policy, rng, first_epoch: int, epochs: int) -> tuple[float, float]:
+    """Mean Eq. 4 fitness (predator, prey) of ``epochs`` monitored epochs with switched starts."""
+    predator, prey = [], []
+    for epoch in range(first_epoch, first_epoch + epochs):
+        observations, infos = env.reset(seed=int(rng.integers(2**31)), options={"swap_starts": epoch % 2 == 1})
+        policy.reset()
+        final = dict(infos)
+        while env.agents:
+            observations, _, _, _, infos = env.step(policy({a: observations[a] for a in env.agents}))
+            final.update(infos)
+        predator.append(final["predator_0"]["fitness"])
+        prey.append(final["prey_0"]["fitness"])
+    return float(np.mean(predator)), float(np.mean(prey))
+
+
 class HuntGAMethod:
-    """Seed 004's GA (elites x mutants, scaled to ``population``) evolving the predator's
-    recurrent network (Eq. 1-3) against the BBR prey on hunt-v0: each genome plays ``epochs``
-    monitored epochs with switched starts and scores Eq. 4's mean fitness; the best genome so far
-    is offered to the monitor's evaluations."""
+    """Seed 004's GA (elites x mutants, scaled to ``population``) evolving one side's recurrent
+    network (Eq. 1-3) against the other side's BBR: the predator on hunt-v0, the prey on evade-v0
+    (``task.extra["role"]``). Each genome plays ``epochs`` monitored epochs with switched starts
+    and scores its side's mean Eq. 4 fitness; the best genome so far is offered to the monitor's
+    evaluations."""
 
     name = "ga-seed004"
 
@@ -143,8 +191,9 @@ class HuntGAMethod:
         self.epochs = epochs
 
     def train(self, task, monitor, seed: int):
-        from baselines.bbr.predator_prey import PreyBBR, TeamPolicy
+        from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy
 
+        role = task.extra.get("role", "predator")
         env = monitor.make_env()
         config = env.unwrapped.config
         network = Recurrent.seed004(n_in=env.observation_space("predator_0").shape[0])
@@ -152,27 +201,171 @@ class HuntGAMethod:
         elites = max(1, self.population // 20)
         algorithm = GA.preset("seed004", network.n_params, rng, pop_size=self.population, n_elite=elites)
         best = {"genome": np.zeros(network.n_params)}
-        monitor.register_controller(lambda: GenomePredator(network, best["genome"]))
+        monitor.register_controller(lambda: GenomeRobot(network, best["genome"]))
         epoch = 0
         while True:
             genomes = algorithm.ask()
             fitness = np.zeros(len(genomes))
             for i, genome in enumerate(genomes):
-                policy = TeamPolicy(GenomePredator(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
-                scores = []
-                for _ in range(self.epochs):
-                    observations, infos = env.reset(seed=int(rng.integers(2**31)), options={"swap_starts": epoch % 2 == 1})
-                    epoch += 1
-                    policy.reset()
-                    final = dict(infos)
-                    while env.agents:
-                        observations, _, _, _, infos = env.step(policy({a: observations[a] for a in env.agents}))
-                        final.update(infos)
-                    scores.append(final["predator_0"]["fitness"])
-                fitness[i] = np.mean(scores)
+                if role == "predator":
+                    policy = TeamPolicy(GenomeRobot(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
+                else:
+                    policy = TeamPolicy(PredatorBBR(config.rod_fov, config.light_sensors), GenomeRobot(network, genome))
+                scores = _play_pairing(env, policy, rng, epoch, self.epochs)
+                epoch += self.epochs
+                fitness[i] = scores[0 if role == "predator" else 1]
             algorithm.tell(fitness)
             best["genome"] = algorithm.best_genome.copy()
 
 
 def ga_seed004() -> HuntGAMethod:
     return HuntGAMethod()
+
+
+class CoevolutionMethod:
+    """Seed 004's competitive co-evolution (Listing 1: two seed 004 GAs, predators and prey, each
+    played against the other's hall of fame of depth ``hof_depth``) as a harness method on
+    hunt-v0 / evade-v0. Every epoch either population plays is a monitored, charged epoch; the
+    latest champion of the task's side (``task.extra["role"]``) is what the monitor evaluates
+    against the BBR opponent. Scaled to a laptop like ``ga-seed004``: populations of 20 (1 elite
+    x 19 mutants), 2 epochs a pairing."""
+
+    name = "coevolution-seed004"
+
+    def __init__(self, population: int = 20, epochs: int = 2, hof_depth: int = 1):
+        self.population = population
+        self.epochs = epochs
+        self.hof_depth = hof_depth
+
+    def train(self, task, monitor, seed: int):
+        from dataclasses import replace
+
+        from baselines.bbr.predator_prey import TeamPolicy
+        from baselines.evolution import GAConfig
+        from baselines.evolution.coevolution import Coevolution, CoevolutionConfig
+        from baselines.evolution.ga import PRESETS
+
+        role = task.extra.get("role", "predator")
+        env = monitor.make_env()
+        network = Recurrent.seed004(n_in=env.observation_space("predator_0").shape[0])
+        elites = max(1, self.population // 20)
+        ga = GAConfig(**{**PRESETS["seed004"], "pop_size": self.population, "n_elite": elites, "n_parents": elites})
+        rng = np.random.default_rng(seed)
+        coevolution = Coevolution(network.n_params, network.n_params, rng,
+                                  CoevolutionConfig(hof_depth=self.hof_depth, ga_a=ga, ga_b=replace(ga)))
+        hall_of_fame = coevolution.hof_a if role == "predator" else coevolution.hof_b
+        monitor.register_controller(
+            lambda: GenomeRobot(network, hall_of_fame[-1] if hall_of_fame else np.zeros(network.n_params))
+        )
+        epoch = 0
+        while True:
+            results = []
+            for genome_predator, genome_prey in coevolution.ask():
+                policy = TeamPolicy(GenomeRobot(network, genome_predator), GenomeRobot(network, genome_prey))
+                results.append(_play_pairing(env, policy, rng, epoch, self.epochs))
+                epoch += self.epochs
+            coevolution.tell(results)
+
+
+def coevolution_seed004() -> CoevolutionMethod:
+    return CoevolutionMethod()
+
+
+class GenomeDriver:
+    """One genome driving a single robot: ``{agent: obs} -> {agent: action}`` with ``reset()``,
+    the controller interface of the rover and phototaxis evaluations (and of their BBRs)."""
+
+    def __init__(self, network, genome: np.ndarray, adapter, rng_seed: int = 0):
+        self.network = network
+        self.params = network.from_genomes(np.asarray(genome, float)[None])
+        self.adapter = adapter
+        self.rng_seed = rng_seed
+        self.state = None
+
+    def reset(self) -> None:
+        # plastic networks draw their initial strengths: from a fixed generator, so a genome's
+        # behaviour is a function of the genome
+        self.state = self.network.init_state(1, 1, np.random.default_rng(self.rng_seed))
+
+    def __call__(self, observations: dict) -> dict:
+        if self.state is None:
+            self.reset()
+        (agent, obs), = observations.items()
+        outputs, self.state = self.network.act(self.params, np.asarray(obs, float)[None, None], self.state)
+        return {agent: self.adapter(outputs[0, 0])}
+
+
+class EpisodeGAMethod:
+    """A GA on a single-robot task: every genome plays ``len(options)`` monitored episodes (one
+    per reset option, on fresh seeds) and scores the sum of its ``reward="fitness"`` returns; the
+    best genome of the last generation is offered to the monitor's evaluations."""
+
+    def __init__(self, name: str, preset: str, make_network, adapter, env_choices: dict, options=(None,),
+                 **overrides):
+        self.name = name
+        self.preset = preset
+        self.make_network = make_network
+        self.adapter = adapter
+        self.env_choices = env_choices
+        self.options = tuple(options)
+        self.overrides = overrides
+
+    def train(self, task, monitor, seed: int):
+        env = monitor.make_env(**self.env_choices)
+        network = self.make_network()
+        rng = np.random.default_rng(seed)
+        algorithm = GA.preset(self.preset, network.n_params, rng, **self.overrides)
+        best = {"genome": np.zeros(network.n_params)}  # offered until the first generation is told
+        monitor.register_controller(lambda: GenomeDriver(network, best["genome"], self.adapter))
+        while True:
+            genomes = algorithm.ask()
+            fitness = np.zeros(len(genomes))
+            for i, genome in enumerate(genomes):
+                driver = GenomeDriver(network, genome, self.adapter)
+                for option in self.options:
+                    fitness[i] += self._episode(env, driver, int(rng.integers(2**31)), option)
+            algorithm.tell(fitness)
+            best["genome"] = algorithm.best_genome.copy()
+
+    @staticmethod
+    def _episode(env, driver: GenomeDriver, seed: int, options) -> float:
+        observations, _ = env.reset(seed=seed, options=options)
+        driver.reset()
+        total = 0.0
+        while env.agents:
+            observations, rewards, *_ = env.step(driver(observations))
+            total += sum(rewards.values())
+        return total
+
+
+def _wheels(outputs: np.ndarray) -> np.ndarray:
+    return differential_drive(outputs, output_range=(0.0, 1.0)).astype(np.float32)
+
+
+def _deviation(outputs: np.ndarray) -> np.ndarray:
+    """Seed 001's one sigmoid output -> the deviation angle as a fraction of the maximum."""
+    return (2.0 * np.asarray(outputs, float) - 1.0).astype(np.float32)
+
+
+def ga_seed002() -> EpisodeGAMethod:
+    return EpisodeGAMethod(
+        "ga-seed002", "seed002", lambda: FeedForward(10, (10, 10, 10), 2), _wheels,
+        env_choices=dict(sensors="front6", reward="fitness"),
+        options=({"beacon": True}, {"beacon": False}),
+    )
+
+
+def ga_seed001_trnn() -> EpisodeGAMethod:
+    from baselines.controllers import TRNN
+
+    return EpisodeGAMethod(
+        "ga-seed001-trnn", "seed001", TRNN, _deviation,
+        env_choices=dict(action_type="angle", reward="fitness"), init_mode="presel", init_high=2.0,
+    )
+
+
+def ga_seed001_pnn() -> EpisodeGAMethod:
+    from baselines.controllers import PNN
+
+    return EpisodeGAMethod("ga-seed001-pnn", "seed001", PNN, _deviation,
+                           env_choices=dict(action_type="angle", reward="fitness"))

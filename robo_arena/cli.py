@@ -3,7 +3,8 @@
 Sub-commands so far:
 
 * ``robo-arena list`` — the environments, tasks and methods that are registered.
-* ``robo-arena play ENV`` — play an environment with a controller and save a GIF or MP4.
+* ``robo-arena play ENV`` — play any environment with its hand-coded (BBR) or a random
+  controller and save a GIF or MP4 (``--set NAME=VALUE`` passes environment arguments).
 * ``robo-arena train`` — train one method on one task with one seed; print what it cost.
 * ``robo-arena bench`` — run a grid of methods x tasks x seeds into a results directory.
 * ``robo-arena report DIR`` — build the Markdown report (table, box plots, curves) of a
@@ -19,31 +20,61 @@ from pathlib import Path
 
 import numpy as np
 
-ENVIRONMENTS = ("race_v0",)
+# environment -> (module, hand-coded controller with ``for_env(env)``, play's default arguments)
+PLAYABLE = {
+    "race_v0": ("robo_arena.race_v0", "baselines.bbr.race:RaceBBR", dict(n_cars=4, max_laps=2, max_steps=3000)),
+    "predator_prey_v0": ("robo_arena.predator_prey_v0", "baselines.bbr.predator_prey:TeamPolicy",
+                         dict(n_predators=1, n_prey=1)),
+    "rover_v0": ("robo_arena.rover_v0", "baselines.bbr.rover:RoverBBR", dict(n_rovers=1)),
+    "phototaxis_v0": ("robo_arena.phototaxis_v0", "baselines.bbr.phototaxis:PhototaxisBBR", dict(n_robots=1)),
+}
+ENVIRONMENTS = tuple(PLAYABLE)
 CONTROLLERS = ("bbr", "random")
 
 
-def _make_race(args) -> object:
-    from robo_arena import race_v0
+def _argument(text: str) -> tuple[str, object]:
+    """``name=value`` of ``--set``: the value as a Python literal (``4``, ``True``, ``"oval"``,
+    ``(0.1, 0.2)``), or else as a plain string (``track=oval``)."""
+    import ast
 
-    return race_v0.parallel_env(
-        n_cars=args.cars,
-        track=args.track,
-        max_laps=args.laps,
-        max_steps=args.steps,
-        render_mode="rgb_array",
-    )
+    name, equals, value = text.partition("=")
+    if not equals or not name.isidentifier():
+        raise argparse.ArgumentTypeError(f"--set takes NAME=VALUE (e.g. n_cars=2), got {text!r}")
+    try:
+        return name, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return name, value
 
 
-def _controller(name: str, env):
+def _make_env(args):
+    import importlib
+
+    module, _, defaults = PLAYABLE[args.env]
+    kwargs = {**defaults, **dict(args.set)}
+    return importlib.import_module(module).parallel_env(**kwargs, render_mode="rgb_array")
+
+
+def _controller(name: str, env_name: str, env):
     if name == "bbr":
-        from baselines.bbr.race import RaceBBR
+        import importlib
 
-        return RaceBBR.for_env(env)
+        module, attribute = PLAYABLE[env_name][1].split(":")
+        return getattr(importlib.import_module(module), attribute).for_env(env)
     rng = np.random.default_rng(0)
     for agent in env.possible_agents:
         env.action_space(agent).seed(int(rng.integers(2**31)))
     return lambda observations: {agent: env.action_space(agent).sample() for agent in observations}
+
+
+def _outcome(info: dict) -> str:
+    """One agent's final info, its scalar entries only."""
+    shown = []
+    for key, value in info.items():
+        if isinstance(value, float):
+            shown.append(f"{key}={value:.2f}")
+        elif isinstance(value, (bool, int, str)) or value is None:
+            shown.append(f"{key}={value}")
+    return ", ".join(shown)
 
 
 def play(args) -> int:
@@ -52,22 +83,25 @@ def play(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".gif", ".mp4"):
         raise SystemExit(f"--out must end in .gif or .mp4, got {out.name!r}")
-    env = _make_race(args)
-    controller = _controller(args.controller, env)
+    env = _make_env(args)
+    controller = _controller(args.controller, args.env, env)
     observations, infos = env.reset(seed=args.seed)
+    if hasattr(controller, "reset"):
+        controller.reset()
+    final = dict(infos)
     frames = [env.render()]
     step = 0
     started = time.perf_counter()
-    while env.agents:
+    while env.agents and step < args.steps:
         actions = controller({agent: observations[agent] for agent in env.agents})
         observations, rewards, terminations, truncations, infos = env.step(actions)
+        final.update(infos)
         step += 1
         if step % args.frame_every == 0:
             frames.append(env.render())
         if step % 200 == 0:
-            print(f"  step {step:5d}: {len(env.agents)} cars racing", flush=True)
+            print(f"  step {step:5d}: {len(env.agents)} agents active", flush=True)
     frames.append(env.render())
-    sim = env.unwrapped.sim if hasattr(env, "unwrapped") else env.sim
     env.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     fps = max(1, round(env.metadata["render_fps"] / args.frame_every))
@@ -75,11 +109,9 @@ def play(args) -> int:
         imageio.mimsave(out, frames, duration=1000 / fps, loop=0)
     else:
         imageio.mimsave(out, frames, fps=fps)
-    print(f"{args.env} on {args.track}: {step} steps in {time.perf_counter() - started:.1f} s")
-    for i in range(sim.n):
-        status = "crashed" if sim.crashed[i] else "finished" if sim.finished[i] else "racing"
-        times = ", ".join(f"{t:.1f}" for t in sim.lap_times[i])
-        print(f"  car_{i}: {int(sim.lap[i])} laps ({status}), {sim.distance()[i]:.0f} m, lap times [{times}] s")
+    print(f"{args.env} with {args.controller}: {step} steps in {time.perf_counter() - started:.1f} s")
+    for agent in env.possible_agents:
+        print(f"  {agent}: {_outcome(final.get(agent, {}))}")
     print(f"wrote {out} ({len(frames)} frames)")
     return 0
 
@@ -151,10 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     playing = commands.add_parser("play", help="play an environment with a controller into a GIF or MP4")
     playing.add_argument("env", choices=ENVIRONMENTS, help="environment to play")
     playing.add_argument("--controller", choices=CONTROLLERS, default="bbr", help="who drives (default: bbr)")
-    playing.add_argument("--track", default="circuit", help="race track: circuit, oval or random")
-    playing.add_argument("--cars", type=int, default=4, help="number of cars (1-16)")
-    playing.add_argument("--laps", type=int, default=2, help="laps to finish")
-    playing.add_argument("--steps", type=int, default=3000, help="step limit (20 steps per second)")
+    playing.add_argument("--set", type=_argument, action="append", default=[], metavar="NAME=VALUE",
+                         help="an environment argument (repeatable), e.g. --set n_cars=2 --set track=oval")
+    playing.add_argument("--steps", type=int, default=3000, help="steps to play at most")
     playing.add_argument("--seed", type=int, default=0, help="reset seed")
     playing.add_argument("--frame-every", type=int, default=4, help="keep every k-th frame")
     playing.add_argument("--out", default="race.gif", help="output file (.gif or .mp4)")

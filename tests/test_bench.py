@@ -193,12 +193,45 @@ def test_a_method_that_offers_no_controller_is_never_judged_successful():
     assert monitor.record.cost == monitor.record.episodes >= 25
 
 
-@pytest.mark.parametrize("name", ["ga-seed004", "ppo"])
-def test_hunt_methods_train_and_are_evaluated(name):
+@pytest.mark.parametrize("task, name", [("hunt-v0", "ga-seed004"), ("hunt-v0", "ppo"), ("hunt-v0", "coevolution-seed004"),
+                                        ("evade-v0", "ga-seed004")])
+def test_hunt_methods_train_and_are_evaluated(task, name):
     from robo_arena.bench.grid import run_one
 
-    result = run_one(RunSpec("hunt-v0", name, 0, budget=22 * 400))
+    result = run_one(RunSpec(task, name, 0, budget=22 * 400))
     assert result["stop_reason"] == "budget" and not result["solved"]
     assert result["cost"] == result["episodes"] >= 22  # every training epoch is charged
-    (episodes, _, cost, score), = result["evaluations"]  # evaluated once, after 20 epochs
-    assert episodes == cost == 20 and 0.0 <= score <= 1.0
+    evaluations = result["evaluations"]  # after every 20 charged epochs (evade's epochs end early)
+    assert len(evaluations) == (result["episodes"] - 1) // 20 >= 1
+    for k, (episodes, _, cost, score) in enumerate(evaluations, start=1):
+        assert episodes == cost == 20 * k and 0.0 <= score <= 1.0
+
+
+def test_evade_is_hunt_seen_from_the_prey():
+    """The BBR pair on the same 40 evaluation epochs: the prey escapes exactly where the
+    predator fails (hunt-v0 capture 0.75, evade-v0 escape 0.25)."""
+    from robo_arena.bench.grid import run_one
+
+    hunt = run_one(RunSpec("hunt-v0", "bbr", 0, target=0.5))
+    evade = run_one(RunSpec("evade-v0", "bbr", 0, target=0.2))
+    assert evade["solved"] and evade["cost"] == 20
+    assert evade["evaluations"][0][3] == pytest.approx(1.0 - hunt["evaluations"][0][3]) == pytest.approx(0.25)
+
+
+def test_cars_per_race_records_table_4(tmp_path):
+    """race-cars-per-race-v0 charges races, and records finishers and the best car of the run."""
+    from robo_arena.bench.grid import run_one
+
+    bbr = run_one(RunSpec("race-cars-per-race-v0", "bbr", 0))
+    assert bbr["solved"] and bbr["cost"] == 1  # the BBR finishes its first race
+    assert bbr["race"]["finishers"] == 1 and bbr["race"]["best_distance_left_m"] == 0.0
+    assert 50 < bbr["race"]["best_time_s"] < 90
+    rankga = run_one(RunSpec("race-cars-per-race-v0", "rankga-seed000-k4", 0, budget=8000))
+    assert not rankga["solved"] and rankga["cost"] == rankga["episodes"] > 1
+    race = rankga["race"]
+    assert race["finishers"] == 0 and race["best_time_s"] is None and race["cars"] >= 4 * (rankga["cost"] - 1)
+    assert 0 < race["best_distance_left_m"] < 1900
+    for result in (bbr, rankga):
+        (tmp_path / "results.jsonl").open("a").write(json.dumps(result) + "\n")
+    report = write_report(tmp_path).read_text()
+    assert "| rankga-seed000-k4 | 1 | 0.0 | NA |" in report and "| bbr | 1 | 1.0 | 65." in report

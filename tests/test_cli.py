@@ -17,16 +17,32 @@ def test_help_everywhere(capsys):
 def test_list_names_environments_tasks_and_methods(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    for name in ("robo_arena/Race-v0", "race-clean-laps-v0", "bbr", "ppo", "ga-seed003", "rankga-seed000"):
+    for name in ("robo_arena/Race-v0", "robo_arena/Rover-v0", "robo_arena/Phototaxis-v0", "race-clean-laps-v0",
+                 "race-cars-per-race-v0", "evade-v0", "rover-route-v0", "phototaxis-v0", "bbr", "ppo", "ga-seed003",
+                 "rankga-seed000", "rankga-seed000-k16", "ga-seed002", "ga-seed001-trnn", "coevolution-seed004"):
         assert name in out
 
 
 def test_play_writes_a_gif(tmp_path, capsys):
     out = tmp_path / "race.gif"
-    assert main(["play", "race_v0", "--cars", "2", "--laps", "1", "--steps", "60", "--out", str(out)]) == 0
+    assert main(["play", "race_v0", "--set", "n_cars=2", "--set", "track=oval", "--steps", "60", "--out", str(out)]) == 0
     frames = imageio.mimread(out)
     assert len(frames) > 10 and frames[0].ndim == 3
-    assert "car_0" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "car_1: lap=0" in printed and "car_2" not in printed
+
+
+@pytest.mark.parametrize("env", ["predator_prey_v0", "rover_v0", "phototaxis_v0"])
+def test_play_any_environment_with_its_bbr(env, tmp_path, capsys):
+    out = tmp_path / f"{env}.gif"
+    assert main(["play", env, "--steps", "40", "--frame-every", "8", "--out", str(out)]) == 0
+    assert len(imageio.mimread(out)) >= 5
+    assert "40 steps" in capsys.readouterr().out
+
+
+def test_play_names_a_bad_environment_argument(tmp_path, capsys):
+    assert main(["play", "race_v0", "--set", "n_cars=99", "--out", str(tmp_path / "x.gif")]) == 2
+    assert "n_cars" in capsys.readouterr().err
 
 
 def test_play_rejects_a_bad_output_name(tmp_path):

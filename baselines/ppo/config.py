@@ -126,6 +126,16 @@ ACTIVATIONS = {"tanh", "relu"}
 # * gamma=0.99: a horizon of about 100 cycles, half an epoch, long enough to value a capture
 #   from across the arena (0.6 m at 8 mm a cycle is about 75 cycles).
 # * ent_coef=0.0, net_arch=[64, 64], tanh: SB3's Gaussian defaults; 18 inputs, 2 wheels.
+#
+# rover_v0 and phototaxis_v0 (single-robot tasks rover-route-v0 and phototaxis-v0):
+# * reward="progress": the dense shaping each environment documents (fraction of the correct
+#   route / of the start distance to the light gained, +1 at the goal); the "fitness" reward of
+#   the seeds arrives once, at the episode's end.
+# * rover: sensors="all8" (all 8 proximity sensors: the detour around a box needs the side ones);
+#   episodes of up to 940 steps (60 s at 64 ms), so n_envs=8 x n_steps=256 = 2048 rows is about
+#   three episodes' worth, gamma=0.995 (a horizon of ~200 steps, 13 s: the junction is ~5 s away).
+# * phototaxis: action_type="angle" (seed 001's idealised deviation, one output); 200-step
+#   episodes, n_envs=8 x n_steps=128 = 2048 rows = about ten new layouts an update.
 PPO_DEFAULTS: dict[str, PPOConfig] = {
     "race_v0": PPOConfig(
         env_kwargs=dict(
@@ -161,6 +171,32 @@ PPO_DEFAULTS: dict[str, PPOConfig] = {
         n_envs=4,
         total_timesteps=200_000,
         n_steps=512,
+        batch_size=256,
+        n_epochs=10,
+        learning_rate=3e-4,
+        gamma=0.99,
+        gae_lambda=0.95,
+        ent_coef=0.0,
+        net_arch=[64, 64],
+    ),
+    "rover_v0": PPOConfig(
+        env_kwargs=dict(n_rovers=1, sensors="all8", reward="progress", max_seconds=60.0),
+        n_envs=8,
+        total_timesteps=300_000,
+        n_steps=256,
+        batch_size=256,
+        n_epochs=10,
+        learning_rate=3e-4,
+        gamma=0.995,
+        gae_lambda=0.95,
+        ent_coef=0.0,
+        net_arch=[64, 64],
+    ),
+    "phototaxis_v0": PPOConfig(
+        env_kwargs=dict(n_robots=1, action_type="angle", reward="progress", n_obstacles=10, max_steps=200),
+        n_envs=8,
+        total_timesteps=200_000,
+        n_steps=128,
         batch_size=256,
         n_epochs=10,
         learning_rate=3e-4,

@@ -12,7 +12,8 @@ class PPOMethod:
     once, sensors, actions, reward) are taken; everything else is the task's. The training
     budget is the monitor's: ``total_timesteps`` is set out of reach and the monitor's
     ``TrainingStopped`` ends ``learn()``. On hunt-v0 the predator learns against the BBR prey
-    and offers a frozen copy of its current policy for the monitor's evaluations.
+    (on evade-v0 the prey against the BBR predator: the task's ``extra["role"]``) and offers a
+    frozen copy of its current policy for the monitor's evaluations.
     """
 
     name = "ppo"
@@ -27,6 +28,8 @@ class PPOMethod:
         defaults = PPO_DEFAULTS[env_name]
         choices = {key: value for key, value in defaults.env_kwargs.items() if key in task.tunable}
         config = defaults.replace(seed=seed, total_timesteps=10**12, progress_bar=False)
+        if defaults.role is not None and "role" in task.extra:  # e.g. evade-v0: the prey learns
+            config = config.replace(role=task.extra["role"])
 
         class _Holder(BaseCallback):  # gives the monitor the model being trained
             def _on_step(self) -> bool:

@@ -40,9 +40,14 @@ CONFIG_KEY = "robo_arena_ppo"  # the zip's data entry holding {"env_name", "conf
 
 def env_factories() -> dict[str, Callable[..., Any]]:
     """Environment name -> ``parallel_env`` factory."""
-    from robo_arena import predator_prey_v0, race_v0
+    from robo_arena import phototaxis_v0, predator_prey_v0, race_v0, rover_v0
 
-    return {"race_v0": race_v0.parallel_env, "predator_prey_v0": predator_prey_v0.parallel_env}
+    return {
+        "race_v0": race_v0.parallel_env,
+        "predator_prey_v0": predator_prey_v0.parallel_env,
+        "rover_v0": rover_v0.parallel_env,
+        "phototaxis_v0": phototaxis_v0.parallel_env,
+    }
 
 
 def role_agents(env, role: str) -> list[str]:
@@ -113,8 +118,10 @@ class LearningCurve:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        capture = bool(self.records) and "captured" in self.records[0]
-        x, y = self.column("agent_steps"), self.column("captured" if capture else "mean_distance")
+        first = self.records[0] if self.records else {}
+        column = "captured" if "captured" in first else "reached" if "reached" in first else "mean_distance"
+        capture = column != "mean_distance"  # a share of episodes, not metres
+        x, y = self.column("agent_steps"), self.column(column)
         fig, ax = plt.subplots(figsize=(7, 4))
         ax.plot(x, y, ".", alpha=0.35, label="episode" if capture else "episode (mean over cars)")
         if len(y) >= window:
@@ -124,8 +131,9 @@ class LearningCurve:
             unit = f"{baseline:.2f}" if capture else f"{baseline:.0f} m"
             ax.axhline(baseline, color="grey", linestyle="--", label=f"random policy ({unit})")
         ax.set_xlabel("agent-steps (live)")
-        ax.set_ylabel("captured (share of the role's agents)" if capture else "distance per car per episode (m)")
-        ax.set_title(title or ("PPO on predator_prey_v0" if capture else "PPO on race_v0"))
+        ax.set_ylabel({"captured": "captured (share of the role's agents)", "reached": "reached the goal (share)",
+                       "mean_distance": "distance per car per episode (m)"}[column])
+        ax.set_title(title or f"PPO ({column})")
         ax.legend()
         fig.tight_layout()
         fig.savefig(path, dpi=100)
@@ -177,6 +185,11 @@ class CurveCallback(BaseCallback):
         if finals and "captured" in finals[0]:  # predator_prey_v0: prey caught (or caught by us)
             record["captured"] = float(np.mean([bool(f["captured"]) for f in finals]))
             record["time_to_contact"] = float(np.mean([f["time_to_contact"] for f in finals]))
+        if finals and "reached_goal" in finals[0]:  # rover_v0: in the zone by the correct route
+            record["reached"] = float(np.mean([bool(f["reached_goal"] and f["correct_route"]) for f in finals]))
+            record["route_progress"] = float(np.mean([f["progress"] for f in finals]))
+        if finals and "reached_light" in finals[0]:  # phototaxis_v0
+            record["reached"] = float(np.mean([bool(f["reached_light"]) for f in finals]))
         self.curve.records.append(record)
         self.logger.record_mean("robo_arena/mean_distance", record["mean_distance"])
         self.logger.record("robo_arena/agent_steps", self.agent_steps)

@@ -9,19 +9,76 @@ from __future__ import annotations
 import importlib
 
 
-def hunt_capture_rate(task, predator, epochs: int, seed: int) -> float:
-    """Capture rate of ``predator`` (an object with ``reset(n)`` and batched ``act(obs)``, like
-    :class:`baselines.bbr.predator_prey.PredatorBBR`) against the BBR prey over ``epochs``
-    epochs with switched starts (seed 004), epoch e on seed ``seed + e``."""
-    from baselines.bbr.predator_prey import PreyBBR, TeamPolicy, play_epochs
+def _play_against_bbr(task, controller, role: str, epochs: int, seed: int) -> float:
+    """Capture rate over ``epochs`` epochs with switched starts (seed 004), epoch e on seed
+    ``seed + e``, of ``controller`` playing ``role`` against the other side's BBR."""
+    from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy, play_epochs
 
     env = importlib.import_module(task.env_module).parallel_env(**dict(task.env_kwargs))
     config = env.config
-    policy = TeamPolicy(predator, PreyBBR(config.rod_fov, config.light_sensors), config.n_predators, config.n_prey)
+    if role == "predator":
+        predator, prey = controller, PreyBBR(config.rod_fov, config.light_sensors)
+    else:
+        predator, prey = PredatorBBR(config.rod_fov, config.light_sensors), controller
+    policy = TeamPolicy(predator, prey, config.n_predators, config.n_prey)
     try:
         return float(play_epochs(env, policy, epochs, seed)["capture_rate"])
     finally:
         env.close()
+
+
+def hunt_capture_rate(task, predator, epochs: int, seed: int) -> float:
+    """Capture rate of ``predator`` (an object with ``reset(n)`` and batched ``act(obs)``, like
+    :class:`baselines.bbr.predator_prey.PredatorBBR`) against the BBR prey."""
+    return _play_against_bbr(task, predator, "predator", epochs, seed)
+
+
+def evade_escape_rate(task, prey, epochs: int, seed: int) -> float:
+    """Share of the prey that ``prey`` (``reset(n)``, batched ``act(obs)``, like
+    :class:`baselines.bbr.predator_prey.PreyBBR`) keeps out of the BBR predator's reach."""
+    return 1.0 - _play_against_bbr(task, prey, "prey", epochs, seed)
+
+
+def _play_episodes(task, controller, epochs: int, seed: int, options, succeeded) -> float:
+    """Share of ``epochs`` single-robot episodes (episode e on seed ``seed + e`` with
+    ``options(e)``) whose final info ``succeeded(info)`` says so; ``controller`` maps an
+    observation dict to an action dict and is ``reset()`` before every episode (if it can be)."""
+    env = importlib.import_module(task.env_module).parallel_env(**dict(task.env_kwargs))
+    agent = env.possible_agents[0]
+    successes = 0
+    try:
+        for episode in range(epochs):
+            observations, infos = env.reset(seed=seed + episode, options=options(episode))
+            if hasattr(controller, "reset"):
+                controller.reset()
+            final = dict(infos[agent])
+            while env.agents:
+                observations, _, _, _, infos = env.step(controller({a: observations[a] for a in env.agents}))
+                final.update(infos.get(agent, {}))
+            successes += bool(succeeded(final))
+    finally:
+        env.close()
+    return successes / epochs
+
+
+def rover_route_success(task, controller, epochs: int, seed: int) -> float:
+    """Share of ``epochs`` episodes, beacon lit in the even ones and unlit in the odd ones (5 + 5
+    for rover-route-v0), in which the rover reached the zone by the correct route without a
+    single collision. ``controller``: ``{agent: obs} -> {agent: wheels}``, like
+    :class:`baselines.bbr.rover.RoverBBR`."""
+    return _play_episodes(
+        task, controller, epochs, seed,
+        options=lambda episode: {"beacon": episode % 2 == 0},
+        succeeded=lambda info: info["reached_goal"] and info["correct_route"] and info["collisions"] == 0,
+    )
+
+
+def phototaxis_reach_rate(task, controller, epochs: int, seed: int) -> float:
+    """Share of ``epochs`` new random layouts in which the robot reached the light.
+    ``controller``: ``{agent: obs} -> {agent: action}``, like
+    :class:`baselines.bbr.phototaxis.PhototaxisBBR`."""
+    return _play_episodes(task, controller, epochs, seed, options=lambda episode: None,
+                          succeeded=lambda info: info["reached_light"])
 
 
 def evaluator(task):

@@ -63,12 +63,15 @@ def run_one(spec: RunSpec) -> dict:
     except TrainingStopped as stop:
         reason = stop.reason
     record = monitor.summary()
+    if record["bypassed"]:
+        reason = "bypassed"
     cost = record["cost_at_success"] if record["solved"] else record["cost"]
     return {
         "task": task.id,
         "method": spec.method,
         "seed": spec.seed,
         "budget": monitor.budget,
+        "target": task.target,
         "solved": record["solved"],
         "stop_reason": reason,
         "cost": cost,
@@ -80,6 +83,8 @@ def run_one(spec: RunSpec) -> dict:
         "wall_time": time.perf_counter() - started,
         "curve": record["curve"],
         "evaluations": record["evaluations"],
+        "bypassed": record["bypassed"],
+        **({"race": record["race"]} if record["race"] is not None else {}),
         "python": platform.python_version(),
     }
 

@@ -35,8 +35,9 @@ class BBRMethod:
     """The environment's hand-coded controller: nothing to learn, it just plays (a
     solvability and cost-floor reference: whatever it costs is charged like any method's).
 
-    On the race it drives the task's car(s); on hunt-v0 the BBR predator plays the BBR prey
-    and offers itself for evaluation.
+    On the race it drives the task's car(s); on hunt-v0 / evade-v0 the BBR predator plays the
+    BBR prey and the side the task learns (``task.extra["role"]``) offers itself for evaluation;
+    on rover-route-v0 and phototaxis-v0 the robot's BBR plays and is offered for evaluation.
     """
 
     name = "bbr"
@@ -46,7 +47,9 @@ class BBRMethod:
 
     def train(self, task: Task, monitor: LearningCostMonitor, seed: int):
         if task.env_module.endswith("predator_prey_v0"):
-            return self._hunt(monitor, seed)
+            return self._hunt(task, monitor, seed)
+        if task.env_module.endswith(("rover_v0", "phototaxis_v0")):
+            return self._single_robot(task, monitor, seed)
         from baselines.bbr.race import RaceBBR
 
         env = monitor.make_env(n_cars=self.n_cars)
@@ -57,12 +60,13 @@ class BBRMethod:
             while env.agents:
                 observations, *_ = env.step(driver({agent: observations[agent] for agent in env.agents}))
 
-    def _hunt(self, monitor: LearningCostMonitor, seed: int):
-        from baselines.bbr.predator_prey import PredatorBBR, TeamPolicy
+    def _hunt(self, task: Task, monitor: LearningCostMonitor, seed: int):
+        from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy
 
         env = monitor.make_env()
         config = env.unwrapped.config
-        monitor.register_controller(lambda: PredatorBBR(config.rod_fov, config.light_sensors))
+        learner = PreyBBR if task.extra.get("role") == "prey" else PredatorBBR
+        monitor.register_controller(lambda: learner(config.rod_fov, config.light_sensors))
         policy = TeamPolicy.for_env(env)
         rng = np.random.default_rng(seed)
         epoch = 0
@@ -72,6 +76,23 @@ class BBRMethod:
             while env.agents:
                 observations, *_ = env.step(policy({agent: observations[agent] for agent in env.agents}))
             epoch += 1
+
+
+    def _single_robot(self, task: Task, monitor: LearningCostMonitor, seed: int):
+        """rover-route-v0, phototaxis-v0: the BBR plays episodes, and is offered for evaluation."""
+        import importlib
+
+        env = monitor.make_env()
+        name = task.env_module.rsplit(".", 1)[-1].removesuffix("_v0")
+        bbr = getattr(importlib.import_module(f"baselines.bbr.{name}"), f"{name.capitalize()}BBR")
+        monitor.register_controller(lambda: bbr.for_env(env))
+        driver = bbr.for_env(env)
+        rng = np.random.default_rng(seed)
+        while True:
+            observations, _ = env.reset(seed=int(rng.integers(2**31)))
+            driver.reset()
+            while env.agents:
+                observations, *_ = env.step(driver({agent: observations[agent] for agent in env.agents}))
 
 
 class RandomMethod:
@@ -110,7 +131,12 @@ METHODS: dict[str, Callable[[], Method]] = {
     "random": RandomMethod,
     "ga-seed003": _lazy("baselines.harness_methods:ga_seed003"),
     "rankga-seed000": _lazy("baselines.harness_methods:rankga_seed000"),
+    **{f"rankga-seed000-k{k}": _lazy(f"baselines.harness_methods:rankga_seed000_k{k}") for k in (1, 2, 4, 16)},
     "ga-seed004": _lazy("baselines.harness_methods:ga_seed004"),
+    "coevolution-seed004": _lazy("baselines.harness_methods:coevolution_seed004"),
+    "ga-seed002": _lazy("baselines.harness_methods:ga_seed002"),
+    "ga-seed001-trnn": _lazy("baselines.harness_methods:ga_seed001_trnn"),
+    "ga-seed001-pnn": _lazy("baselines.harness_methods:ga_seed001_pnn"),
     "ppo": _lazy("baselines.ppo.harness:ppo"),
 }
 

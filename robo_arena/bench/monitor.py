@@ -17,6 +17,13 @@ Training ends when the task is solved or the budget (in agent-steps) is spent: t
 :class:`TrainingStopped` after it has been counted, and so does every later call on any of
 the monitor's environments. The figures at the moment of success (``cost_at_success`` ...)
 are frozen then.
+
+A method cannot step an environment behind the monitor's back: every robo_arena environment
+counts the resets and steps it accepts (:func:`robo_arena.sim.parallel_env.simulation_calls`),
+and the monitor checks before each of its own calls, and in :meth:`LearningCostMonitor.summary`,
+that no call happened in the process that it neither made itself nor made for an evaluation
+(``env.unwrapped.step(...)``, an environment the method built itself). A run that did is
+stopped with reason ``"bypassed"`` and can never count as solved.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from dataclasses import asdict, dataclass, field
 from pettingzoo.utils import BaseParallelWrapper
 
 from robo_arena.bench.tasks import Task
+from robo_arena.sim.parallel_env import simulation_calls
 
 
 class TrainingStopped(Exception):
@@ -37,22 +45,36 @@ class TrainingStopped(Exception):
         self.reason = reason
 
 
-def _cars_destroyed(terminations: dict, infos: dict) -> int:
+def _cars_destroyed(terminations: dict, infos: dict, new_collisions: int) -> int:
     return sum(1 for agent, ended in terminations.items() if ended and infos.get(agent, {}).get("crashed"))
 
 
-def _per_reset(terminations: dict, infos: dict) -> int:
+def _per_reset(terminations: dict, infos: dict, new_collisions: int) -> int:
     return 0  # counted at reset
 
 
-# cost name -> function(terminations, infos) giving the cost of one step; "episodes" and
-# "epochs" (seed 004's word) are counted at every reset of a monitored environment
-COST_COUNTERS = {"cars_destroyed": _cars_destroyed, "episodes": _per_reset, "epochs": _per_reset}
-PER_RESET_COSTS = ("episodes", "epochs")
+def _collisions(terminations: dict, infos: dict, new_collisions: int) -> int:
+    return new_collisions  # and one per episode, counted at reset
+
+
+# cost name -> function(terminations, infos, new_collisions) giving the cost of one step
+# (``new_collisions``: collision events the agents' ``info["collisions"]`` counters gained in
+# the step); the costs in PER_RESET_COSTS also charge one at every reset of a monitored env.
+COST_COUNTERS = {
+    "cars_destroyed": _cars_destroyed,
+    "episodes": _per_reset,
+    "epochs": _per_reset,  # seed 004's word for an episode
+    "collisions_and_episodes": _collisions,
+}
+PER_RESET_COSTS = ("episodes", "epochs", "collisions_and_episodes")
 
 
 def _clean_laps(infos: dict) -> float:
     return max((info.get("clean_laps", 0) for info in infos.values()), default=0)
+
+
+def _finishers(infos: dict) -> float:
+    return sum(1 for info in infos.values() if info.get("finished"))
 
 
 def _judged_by_evaluation(infos: dict) -> float:
@@ -60,7 +82,7 @@ def _judged_by_evaluation(infos: dict) -> float:
 
 
 # success name -> function(infos) giving the progress measure compared with the task's target
-SUCCESS_CRITERIA = {"clean_laps": _clean_laps, "evaluation": _judged_by_evaluation}
+SUCCESS_CRITERIA = {"clean_laps": _clean_laps, "finished": _finishers, "evaluation": _judged_by_evaluation}
 
 
 @dataclass
@@ -81,6 +103,32 @@ class CostRecord:
     wall_time_at_success: float | None = None
     curve: list = field(default_factory=list)  # (agent_steps, cost, best_progress) samples
     evaluations: list = field(default_factory=list)  # (episodes, agent_steps, cost, score), not charged
+    race: dict | None = None  # race tasks with success "finished": seed 000 Table 4's figures (RaceOutcomes)
+    bypassed: bool = False  # some environment was reset or stepped behind the monitor's back
+
+
+class RaceOutcomes:
+    """Seed 000 Table 4's figures over every car that ended a race during training: how many
+    finished, and the best car by the seed's lexicographic order (distance left to the finish,
+    then time) with its time, distance left and damage."""
+
+    def __init__(self):
+        self.cars = 0
+        self.finishers = 0
+        self.best: tuple | None = None  # (distance_left_m, time_s, damage)
+
+    def car_ended(self, info: dict, race_length: float, elapsed: float) -> None:
+        self.cars += 1
+        self.finishers += bool(info.get("finished"))
+        time_s = sum(info["lap_times"]) if info.get("finished") else elapsed
+        entry = (max(0.0, race_length - float(info["distance"])), float(time_s), float(info["damage"]))
+        if self.best is None or entry[:2] < self.best[:2]:
+            self.best = entry
+
+    def as_dict(self) -> dict:
+        best = self.best or (None, None, None)
+        return {"cars": self.cars, "finishers": self.finishers, "best_distance_left_m": best[0],
+                "best_time_s": best[1] if self.finishers else None, "best_damage": best[2]}
 
 
 class LearningCostMonitor:
@@ -102,6 +150,8 @@ class LearningCostMonitor:
         self._curve_every = curve_every
         self._next_sample = 0
         self._controller_source = None
+        self._calls_seen = simulation_calls()  # every env call up to here is accounted for
+        self.race_outcomes = RaceOutcomes() if task.success == "finished" else None
 
     # ------------------------------------------------------------ for methods
     def make_env(self, **choices) -> "MonitoredEnv":
@@ -125,6 +175,18 @@ class LearningCostMonitor:
     def _check_running(self) -> None:
         if self.stopped:
             raise TrainingStopped(self.record.stop_reason)
+        self._check_not_bypassed()
+
+    def _check_not_bypassed(self) -> None:
+        """Stop the run if an environment was reset or stepped since the monitor last looked."""
+        if simulation_calls() != self._calls_seen and not self.record.bypassed:
+            self.record.bypassed = True
+            self.record.solved = False
+            self._stop("bypassed")
+
+    def _account_calls(self) -> None:
+        """The calls made so far (by a monitored env or an evaluation) are the monitor's own."""
+        self._calls_seen = simulation_calls()
 
     def _on_reset(self) -> None:
         self._check_running()
@@ -142,7 +204,10 @@ class LearningCostMonitor:
         from robo_arena.bench.evaluation import evaluator
 
         record, spec = self.record, self.task.evaluation
-        score = float(evaluator(self.task)(self.task, self._controller_source(), spec["epochs"], spec["seed"]))
+        try:
+            score = float(evaluator(self.task)(self.task, self._controller_source(), spec["epochs"], spec["seed"]))
+        finally:
+            self._account_calls()
         record.evaluations.append((record.episodes, record.agent_steps, record.cost, score))
         record.best_progress = max(record.best_progress, score)
         record.wall_time = time.perf_counter() - self._started
@@ -158,11 +223,11 @@ class LearningCostMonitor:
         record.wall_time_at_success = record.wall_time
         self._stop("solved")
 
-    def _on_step(self, n_actions: int, terminations: dict, infos: dict) -> None:
+    def _on_step(self, n_actions: int, terminations: dict, infos: dict, new_collisions: int = 0) -> None:
         record = self.record
         record.env_steps += 1
         record.agent_steps += n_actions
-        record.cost += self._count_cost(terminations, infos)
+        record.cost += self._count_cost(terminations, infos, new_collisions)
         record.best_progress = max(record.best_progress, float(self._progress(infos)))
         record.wall_time = time.perf_counter() - self._started
         if record.agent_steps >= self._next_sample:
@@ -181,8 +246,14 @@ class LearningCostMonitor:
 
     def summary(self) -> dict:
         """The record as a JSON-able dict (``wall_time`` refreshed)."""
+        if simulation_calls() != self._calls_seen:  # a bypass after the monitor's last call
+            self.record.bypassed = True
+            self.record.solved = False
+            self.record.stop_reason = "bypassed"
         if not self.stopped:
             self.record.wall_time = time.perf_counter() - self._started
+        if self.race_outcomes is not None:
+            self.record.race = self.race_outcomes.as_dict()
         return asdict(self.record)
 
 
@@ -192,16 +263,60 @@ class MonitoredEnv(BaseParallelWrapper):
     def __init__(self, env, monitor: LearningCostMonitor):
         super().__init__(env)
         self._monitor = monitor
+        self._collisions: dict = {}  # agent -> info["collisions"] seen last in this episode
+        self._race_steps = 0
+        self._racing: dict = {}  # agent -> last info, cars still racing (race tasks)
 
     def reset(self, seed=None, options=None):
         self._monitor._on_reset()
-        return self.env.reset(seed=seed, options=options)
+        self._abandon_race()
+        try:
+            result = self.env.reset(seed=seed, options=options)
+        finally:
+            self._monitor._account_calls()
+        self._collisions = {}
+        self._race_steps = 0
+        return result
 
     def step(self, actions):
         self._monitor._check_running()
-        observations, rewards, terminations, truncations, infos = self.env.step(actions)
-        self._monitor._on_step(len(actions), terminations, infos)
+        try:
+            observations, rewards, terminations, truncations, infos = self.env.step(actions)
+        finally:
+            self._monitor._account_calls()
+        new_collisions = 0
+        for agent, info in infos.items():
+            if "collisions" in info:
+                count = int(info["collisions"])
+                new_collisions += max(0, count - self._collisions.get(agent, 0))
+                self._collisions[agent] = count
+        outcomes = self._monitor.race_outcomes
+        if outcomes is not None:
+            self._record_race_ends(outcomes, terminations, truncations, infos)
+        self._monitor._on_step(len(actions), terminations, infos, new_collisions)
         return observations, rewards, terminations, truncations, infos
+
+    def _record_race_ends(self, outcomes: RaceOutcomes, terminations, truncations, infos) -> None:
+        self._race_steps += 1
+        for agent, info in infos.items():
+            if terminations.get(agent) or truncations.get(agent):
+                self._racing.pop(agent, None)
+                outcomes.car_ended(info, *self._race_figures())
+            else:
+                self._racing[agent] = info
+
+    def _abandon_race(self) -> None:
+        """A race reset before its end (e.g. a method's stall rule): its cars did not finish."""
+        outcomes = self._monitor.race_outcomes
+        if outcomes is not None and self._racing:
+            for info in self._racing.values():
+                outcomes.car_ended(info, *self._race_figures())
+        self._racing = {}
+
+    def _race_figures(self) -> tuple[float, float]:
+        """(race length in metres, seconds raced so far)"""
+        unwrapped = self.env.unwrapped
+        return unwrapped.config.max_laps * unwrapped.sim.track.length, self._race_steps / unwrapped.config.control_hz
 
     @property
     def monitor_record(self) -> CostRecord:

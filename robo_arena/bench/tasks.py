@@ -50,8 +50,11 @@ class Task:
     compared with ``target``). Evaluation episodes are not charged."""
 
     def make_env(self, **choices):
-        """The task's environment with a method's (validated) choices of tunable arguments."""
+        """The task's environment with a method's (validated) choices of tunable arguments
+        (naming a fixed argument with the task's own value is allowed)."""
         for name, value in choices.items():
+            if name in self.env_kwargs and name not in self.tunable and value == self.env_kwargs[name]:
+                continue
             if name not in self.tunable:
                 fixed = ", ".join(sorted(self.env_kwargs))
                 raise ValueError(
@@ -105,6 +108,43 @@ RACE_CLEAN_LAPS_V0 = Task(
     extra=_frozen(dict(reference="seed 003: RL mean 3763 cars (10 runs), GA 3005 (10 cars/gen), 10851 (5 cars/gen)")),
 )
 
+RACE_CARS_PER_RACE_V0 = Task(
+    id="race-cars-per-race-v0",
+    description=(
+        "Finish one lap of `oval` among k cars that collide and take damage (seed 000 Table 4); "
+        "every race run while learning is charged; the run records finishers, and the best car's "
+        "time, distance left and damage."
+    ),
+    source="seed 000 (simultaneous evolution of neuro-controllers for multiple car-like robots), §5 Table 4",
+    env_module="robo_arena.race_v0",
+    env_kwargs=_frozen(
+        dict(
+            track="oval",  # seed 000's A-Speedway: a 1.9 km oval
+            crash="damage",
+            car_collisions=True,  # the k cars of a race are obstacles to each other
+            sensors="torcs",
+            max_laps=1,
+            max_steps=3600,  # 180 s at 20 Hz: the race's time limit (the BBR needs 66 s)
+        )
+    ),
+    tunable=_frozen(
+        dict(
+            n_cars=(1, 2, 4, 8, 16),
+            action_type=("continuous", "discrete"),
+            gearbox=("manual", "automatic"),
+            reward=("progress", "kth"),
+        )
+    ),
+    cost="episodes",
+    success="finished",
+    target=1,
+    budget=10_000_000,
+    doc="docs/tasks/race-cars-per-race-v0.md",
+    extra=_frozen(
+        dict(reference="seed 000 Table 4 (TORCS): 1, 2, 4 cars per race finish (8, 10, 4 solutions); 8 and 16 do not")
+    ),
+)
+
 HUNT_V0 = Task(
     id="hunt-v0",
     description=(
@@ -127,9 +167,76 @@ HUNT_V0 = Task(
     budget=4_000_000,
     doc="docs/tasks/hunt-v0.md",
     evaluation=_frozen(dict(every=20, epochs=40, seed=10_000, function="robo_arena.bench.evaluation:hunt_capture_rate")),
+    extra=_frozen(dict(role="predator", reference="BBR predator vs BBR prey: capture rate 0.75 on the evaluation epochs")),
 )
 
-TASKS: Mapping[str, Task] = _frozen({task.id: task for task in (RACE_CLEAN_LAPS_V0, HUNT_V0)})
+EVADE_V0 = Task(
+    id="evade-v0",
+    description=(
+        "hunt-v0's mirror: learn a prey that escapes the BBR predator in >= 80 % of 40 evaluation "
+        "epochs in the obstacle arena; every training epoch is charged."
+    ),
+    source="seed 004 (hunting in an environment containing obstacles), §4-5",
+    env_module="robo_arena.predator_prey_v0",
+    env_kwargs=HUNT_V0.env_kwargs,
+    tunable=HUNT_V0.tunable,
+    cost="epochs",
+    success="evaluation",
+    target=0.8,
+    budget=4_000_000,
+    doc="docs/tasks/evade-v0.md",
+    evaluation=_frozen(dict(every=20, epochs=40, seed=10_000, function="robo_arena.bench.evaluation:evade_escape_rate")),
+    extra=_frozen(dict(role="prey", reference="BBR prey vs BBR predator: escape rate 0.25 on the evaluation epochs")),
+)
+
+ROVER_ROUTE_V0 = Task(
+    id="rover-route-v0",
+    description=(
+        "Reach the reward zone by the route the beacon names (A lit, B unlit), in both beacon "
+        "states, 5 of 5 evaluation episodes each, without a collision; every training episode "
+        "and every collision is charged."
+    ),
+    source="seed 002 (Mars rover: behaviour-based vs evolutionary e-puck), §II-III",
+    env_module="robo_arena.rover_v0",
+    env_kwargs=_frozen(dict(n_rovers=1, boxes="default", max_seconds=60.0)),
+    tunable=_frozen(dict(sensors=("all8", "front6"), reward=("fitness", "progress"))),
+    cost="collisions_and_episodes",
+    success="evaluation",
+    target=1.0,
+    budget=15_000_000,  # seed 002's GA: 80 genomes x 100 generations x 2 beacon states x <= 940 steps
+    doc="docs/tasks/rover-route-v0.md",
+    evaluation=_frozen(
+        dict(every=160, epochs=10, seed=30_000, function="robo_arena.bench.evaluation:rover_route_success")
+    ),
+    extra=_frozen(dict(reference="seed 002 (Webots): the BBR took 3:12 (lit) and 3:27 (unlit) to the goal")),
+)
+
+PHOTOTAXIS_V0 = Task(
+    id="phototaxis-v0",
+    description=(
+        "Reach the light in >= 90 % of 20 new random layouts (10 obstacles, 200 steps); every "
+        "training episode is charged."
+    ),
+    source="seed 001 (evolutionary reactive behaviours for mobile robot navigation), §2-3",
+    env_module="robo_arena.phototaxis_v0",
+    env_kwargs=_frozen(dict(n_robots=1, n_obstacles=10, max_steps=200)),
+    tunable=_frozen(dict(action_type=("angle", "wheels"), reward=("fitness", "progress"))),
+    cost="episodes",
+    success="evaluation",
+    target=0.9,
+    budget=1_200_000,  # seed 001's GA: 30 genotypes x 200 generations x 200 steps
+    doc="docs/tasks/phototaxis-v0.md",
+    evaluation=_frozen(
+        dict(every=30, epochs=20, seed=20_000, function="robo_arena.bench.evaluation:phototaxis_reach_rate")
+    ),
+)
+
+TASKS: Mapping[str, Task] = _frozen(
+    {
+        task.id: task
+        for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0)
+    }
+)
 
 
 def get_task(task_id: str, **overrides) -> Task:

@@ -64,3 +64,20 @@ def test_phototaxis_ga_is_evaluated_every_30_episodes():
 def test_ppo_trains_on_the_single_robot_tasks(task):
     result = run_one(RunSpec(task, "ppo", 0, budget=3000))
     assert result["stop_reason"] == "budget" and result["episodes"] >= 1 and not result["bypassed"]
+
+
+def test_evaluations_play_the_sensors_the_method_chose():
+    """A method that trains with the 10-input front6 layout is evaluated with it too."""
+    monitor = LearningCostMonitor(get_task("rover-route-v0"), budget=10**6)
+    env = monitor.make_env(sensors="front6")
+    seen = set()
+
+    def stand_still(observations):
+        seen.update(obs.shape for obs in observations.values())
+        return {agent: np.zeros(2, np.float32) for agent in observations}
+
+    monitor.register_controller(lambda: stand_still)
+    for seed in range(161):  # the 161st reset runs the first evaluation (every 160 episodes)
+        env.reset(seed=seed)
+    (_, _, cost, score), = monitor.record.evaluations
+    assert seen == {(10,)} and cost == 160 and score == 0.0

@@ -28,6 +28,7 @@ stopped with reason ``"bypassed"`` and can never count as solved.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import asdict, dataclass, field
 
@@ -151,13 +152,16 @@ class LearningCostMonitor:
         self._next_sample = 0
         self._controller_source = None
         self._calls_seen = simulation_calls()  # every env call up to here is accounted for
+        self.env_choices: dict = {}  # the tunable arguments of the method's latest environment
         self.race_outcomes = RaceOutcomes() if task.success == "finished" else None
 
     # ------------------------------------------------------------ for methods
     def make_env(self, **choices) -> "MonitoredEnv":
         """A monitored environment of the task (``choices``: the task's tunable arguments)."""
         self._check_running()
-        return MonitoredEnv(self.task.make_env(**choices), self)
+        env = MonitoredEnv(self.task.make_env(**choices), self)
+        self.env_choices = dict(choices)  # evaluations play the environment the method chose
+        return env
 
     def register_controller(self, source) -> None:
         """For tasks judged by evaluation: ``source()`` returns the method's current controller,
@@ -204,8 +208,11 @@ class LearningCostMonitor:
         from robo_arena.bench.evaluation import evaluator
 
         record, spec = self.record, self.task.evaluation
+        # the evaluation episodes use the method's choices of the tunable arguments (its sensors,
+        # its action type), everything else as the task fixes it
+        task = dataclasses.replace(self.task, env_kwargs={**self.task.env_kwargs, **self.env_choices})
         try:
-            score = float(evaluator(self.task)(self.task, self._controller_source(), spec["epochs"], spec["seed"]))
+            score = float(evaluator(task)(task, self._controller_source(), spec["epochs"], spec["seed"]))
         finally:
             self._account_calls()
         record.evaluations.append((record.episodes, record.agent_steps, record.cost, score))

@@ -121,6 +121,104 @@ def test_terminated_does_not_bootstrap_truncated_does():
     assert all("terminal_observation" in i for i in info)
 
 
+def test_default_reset_waits_for_every_agent():
+    venv = ParallelEnvVecEnv(ScriptedEnv())
+    venv.reset()
+    infos = [_step(venv)[3] for _ in range(6)]
+    assert all("cut_short" not in i for step in infos for i in step)
+    assert "env_episode" in infos[5][0] and "cut_short" not in infos[5][0]["env_episode"]
+
+
+@pytest.mark.parametrize("reset_below, cut_at, ended", [(2, 4, ["a0", "a1"]), (3, 2, ["a0"])])
+def test_reset_below_truncates_the_last_agents_and_resets(reset_below, cut_at, ended):
+    env = ScriptedEnv()
+    venv = ParallelEnvVecEnv(env, reset_below=reset_below)
+    venv.reset()
+    for t in range(1, cut_at + 1):
+        obs, rew, done, info = _step(venv)
+        if t < cut_at:
+            assert len(env.resets) == 1 and not any(i.get("cut_short") for i in info)
+    # fewer than reset_below agents left: the rest is truncated (bootstrapped), the copy resets
+    cut = [a for a in env.possible_agents if a not in ended]
+    assert len(env.resets) == 2 and done.all() and venv.live.all()
+    for j, agent in enumerate(env.possible_agents):
+        if agent in cut:
+            assert info[j]["cut_short"] is True and info[j]["TimeLimit.truncated"] is True
+            np.testing.assert_array_equal(info[j]["terminal_observation"], [j + 1, cut_at, 1])
+            assert info[j]["episode"]["l"] == cut_at and rew[j] == 1.0
+        elif agent == ended[-1]:  # terminated this very step: a real end, no bootstrap
+            assert info[j]["TimeLimit.truncated"] is False and "cut_short" not in info[j]
+    summary = info[0]["env_episode"]
+    assert summary["l"] == cut_at and summary["cut_short"] == len(cut)
+    assert all(summary["agent_infos"][a]["cut_short"] and not summary["agent_infos"][a]["terminated"] for a in cut)
+    assert all("cut_short" not in summary["agent_infos"][a] for a in ended)
+    np.testing.assert_array_equal(obs[:, 1], 0)  # the new episode's first observations
+    _step(venv)
+    assert set(env.received[-1]) == {"a0", "a1", "a2"}
+
+
+def test_reset_below_is_validated_and_reaches_the_curve():
+    for bad in (0, 4, 1.5, True):
+        with pytest.raises(ValueError, match="reset_below"):
+            ParallelEnvVecEnv(ScriptedEnv(), reset_below=bad)
+    _, curve = train_ppo(ScriptedEnv, TINY, reset_below=3)  # a0 ends at step 2: a1, a2 are cut
+    assert curve.records and all(r["cut_short"] == 2 and r["env_steps"] == 2 for r in curve.records)
+    _, curve = train_ppo(ScriptedEnv, TINY)
+    assert curve.records and all("cut_short" not in r and r["env_steps"] == 6 for r in curve.records)
+
+
+def test_spare_copies_recycle_the_slots_of_ended_agents():
+    venv = ParallelEnvVecEnv([ScriptedEnv, ScriptedEnv], spare_copies=1)
+    envs = venv.envs
+    assert venv.num_envs == 6 and len(envs) == 3
+    venv.reset()
+    assert [len(e.resets) for e in envs] == [1, 1, 0]  # the spare copy waits
+    for _ in range(4):
+        obs, rew, done, info = _step(venv)
+    # step 4: a1 ends in both copies; slots 0, 3 (a0, ended at step 2), 1 and 4 are free:
+    # the spare copy starts its episode in the three lowest, slots 0, 1, 3.
+    assert [len(e.resets) for e in envs] == [1, 1, 1]
+    assert done[1] and not info[1]["TimeLimit.truncated"]
+    np.testing.assert_array_equal(info[1]["terminal_observation"], [2, 4, 1])  # copy 0's a1
+    np.testing.assert_array_equal(obs[[0, 1, 3]], [[1, 0, 1], [2, 0, 1], [3, 0, 1]])  # copy 2's first obs
+    assert venv.live.tolist() == [True, True, True, True, False, True]
+    obs, rew, done, info = venv.step(np.array([1, 0, 0, 1, 0, 0]))
+    assert envs[2].received[-1] == {"a0": 1, "a1": 0, "a2": 1}  # slot 0 -> a0, 1 -> a1, 3 -> a2
+    assert envs[0].received[-1] == {"a2": 0} and envs[1].received[-1] == {"a2": 0}
+    assert venv.step_live.tolist() == [True, True, True, True, False, True]
+    assert not done[[0, 1, 2, 3, 5]].any() and done[4] and info[4]["dead_slot"]
+    obs, rew, done, info = _step(venv)  # step 6: copies 0 and 1 end; copy 2's a0 ends (its step 2)
+    summaries = [i["env_episode"] for i in info if "env_episode" in i]
+    assert [s["l"] for s in summaries] == [6, 6] and all("cut_short" not in s for s in summaries)
+    assert info[2]["TimeLimit.truncated"] is True and info[5]["TimeLimit.truncated"] is True
+    np.testing.assert_array_equal(info[0]["terminal_observation"], [1, 2, 1])  # copy 2's a0
+    # free now: 0, 2, 4, 5; the lowest idle copy (0) starts in slots 0, 2, 4
+    assert [len(e.resets) for e in envs] == [2, 1, 1]
+    assert venv.live.tolist() == [True, True, True, True, True, False]
+    np.testing.assert_array_equal(obs[[0, 2, 4]], [[1, 0, 1], [2, 0, 1], [3, 0, 1]])
+    with pytest.raises(ValueError, match="factories"):
+        ParallelEnvVecEnv([ScriptedEnv(), ScriptedEnv()], spare_copies=1)
+    with pytest.raises(ValueError, match="spare_copies"):
+        ParallelEnvVecEnv([ScriptedEnv], spare_copies=-1)
+
+
+def test_spare_copies_raise_the_live_fraction_and_train_masked():
+    def live_fraction(**kwargs):
+        venv = ParallelEnvVecEnv([ScriptedEnv, ScriptedEnv], **kwargs)
+        venv.reset()
+        return np.mean([_step(venv) and venv.step_live.mean() for _ in range(60)])
+
+    assert live_fraction() == pytest.approx(12 / 18)  # a0: 2 of 6 steps, a1: 4, a2: 6
+    assert live_fraction(spare_copies=2) > 0.8
+    venv = ParallelEnvVecEnv([ScriptedEnv, ScriptedEnv], spare_copies=2)
+    torch.set_num_threads(1)
+    model = MaskedPPO("MlpPolicy", venv, n_steps=12, batch_size=8, n_epochs=1, seed=0)
+    model.learn(total_timesteps=12 * venv.num_envs)
+    rows = np.concatenate([s.observations.numpy() for s in model.rollout_buffer.get(batch_size=7)])
+    assert len(rows) == model.rollout_buffer.n_live > 12 * 6 * 0.8
+    assert np.all(rows[:, 2] == 1)  # no zero (dead-slot) observation reached a minibatch
+
+
 def test_masked_ppo_trains_only_on_live_rows():
     venv = ParallelEnvVecEnv([ScriptedEnv, ScriptedEnv])
     torch.set_num_threads(1)
@@ -134,6 +232,30 @@ def test_masked_ppo_trains_only_on_live_rows():
     assert len(rows) == buffer.n_live
     assert np.all(rows[:, 2] == 1)  # no zero (dead-slot) observation reached a minibatch
     venv.close()
+
+
+def test_distribution_checks_are_off_in_learn_only_and_change_nothing(monkeypatch):
+    from torch.distributions import Distribution
+
+    seen = []
+    original = MaskedPPO.collect_rollouts
+
+    def spy(self, *args, **kwargs):
+        seen.append(Distribution._validate_args)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(MaskedPPO, "collect_rollouts", spy)
+    torch.set_num_threads(1)
+    weights, before = {}, Distribution._validate_args
+    for validate in (True, False):
+        monkeypatch.setattr(MaskedPPO, "validate_distribution_args", validate)
+        model = MaskedPPO("MlpPolicy", ParallelEnvVecEnv([ScriptedEnv, ScriptedEnv]), n_steps=12, batch_size=8,
+                          n_epochs=2, seed=0)
+        model.learn(total_timesteps=24 * 6)
+        weights[validate] = _weights(model)
+        assert Distribution._validate_args is before  # restored after learn()
+    assert seen == [True, True, False, False]
+    assert all(torch.equal(weights[True][k], weights[False][k]) for k in weights[True])
 
 
 def test_opponent_policy_drives_other_agents():
@@ -186,6 +308,15 @@ def test_one_seed_gives_identical_weights_race():
     assert not all(torch.equal(wa[k], wc[k]) for k in wa)
     assert curve_a.records == [{**r, "wall_s": a["wall_s"]} for r, a in zip(curve_b.records, curve_a.records)]
     assert curve_a.records and curve_a.records[0]["env_steps"] <= 40
+
+
+def test_one_seed_gives_identical_weights_with_spare_copies():
+    config = TINY.replace(n_envs=2, total_timesteps=512)
+    (model_a, curve_a), (model_b, curve_b) = (train_ppo("race_v0", config, spare_copies=1) for _ in range(2))
+    wa, wb = _weights(model_a), _weights(model_b)
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert curve_a.records == [{**r, "wall_s": a["wall_s"]} for r, a in zip(curve_b.records, curve_a.records)]
+    assert curve_a.records and all("cut_short" not in r for r in curve_a.records)
 
 
 def test_save_load_roundtrip_without_unpickling(tmp_path, monkeypatch):

@@ -6,6 +6,13 @@ and ``step_live`` marks those waiting steps False. :class:`MaskedRolloutBuffer` 
 mask for every row it stores and yields minibatches drawn only from the live rows, so the
 policy, value and entropy losses and the per-minibatch advantage normalisation never see a
 fabricated transition. Any other VecEnv (without ``step_live``) trains exactly as plain PPO.
+
+Speed: during ``learn()`` :class:`MaskedPPO` turns off torch.distributions' argument checks
+(``Distribution.set_default_validate_args(False)``, restored afterwards). SB3 builds two
+``Categorical`` distributions (MultiDiscrete) for every forward pass, and validating their
+logits and every sampled action costs about a fifth of PPO's own time with 2 x 64 networks;
+the results are bit-identical (the checks only raise on invalid input; NaN logits still fail
+in sampling). Set ``MaskedPPO.validate_distribution_args = True`` to keep the checks.
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Generator
 
 import numpy as np
+import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.type_aliases import RolloutBufferSamples
@@ -68,9 +76,20 @@ class MaskedPPO(PPO):
     ``logger`` gets ``rollout/live_fraction``: the share of rows that were real.
     """
 
+    validate_distribution_args: bool = False
+    """torch.distributions argument checks during ``learn()`` (off: faster, identical results)."""
+
     def __init__(self, *args, **kwargs):
         kwargs["rollout_buffer_class"] = MaskedRolloutBuffer
         super().__init__(*args, **kwargs)
+
+    def learn(self, *args, **kwargs):
+        previous = torch.distributions.Distribution._validate_args
+        torch.distributions.Distribution.set_default_validate_args(self.validate_distribution_args)
+        try:
+            return super().learn(*args, **kwargs)
+        finally:
+            torch.distributions.Distribution.set_default_validate_args(previous)
 
     def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps) -> bool:
         rollout_buffer.mask_source = env

@@ -60,7 +60,11 @@ def role_agents(env, role: str) -> list[str]:
 
 
 def make_vec_env(
-    env: str | Callable[[], Any], config: PPOConfig, opponent: Any = None
+    env: str | Callable[[], Any],
+    config: PPOConfig,
+    opponent: Any = None,
+    reset_below: int = 1,
+    spare_copies: int = 0,
 ) -> ParallelEnvVecEnv:
     """``config.n_envs`` copies of the env (a name from :func:`env_factories`, or a factory).
 
@@ -69,6 +73,11 @@ def make_vec_env(
     :func:`baselines.ppo.selfplay.make_opponent`: ``"bbr"``, a checkpoint path, an SB3 model or
     policy (frozen: ``predict(obs, deterministic=True)``) or a ``{agent: obs} -> {agent: action}``
     callable.
+
+    ``reset_below`` (default 1: off) is :class:`ParallelEnvVecEnv`'s early-reset option: a copy
+    resets once fewer than that many of its agents are still running, the rest truncated.
+    ``spare_copies`` (default 0: off; not with ``config.role``) recycles the slots of ended agents:
+    that many extra copies start new episodes in them (episodes are not shortened).
     """
     if isinstance(env, str):
         factories = env_factories()
@@ -79,13 +88,15 @@ def make_vec_env(
     else:
         fns = [env for _ in range(config.n_envs)]
     if config.role is None:
-        return ParallelEnvVecEnv(fns)
+        return ParallelEnvVecEnv(fns, reset_below=reset_below, spare_copies=spare_copies)
     from baselines.ppo.selfplay import make_opponent
 
     envs = [fn() for fn in fns]
     agents = role_agents(envs[0], config.role)
     policy = make_opponent(config.opponent if opponent is None else opponent, envs)
-    return ParallelEnvVecEnv(envs, agents=agents, opponent_policy=policy)
+    return ParallelEnvVecEnv(
+        envs, agents=agents, opponent_policy=policy, reset_below=reset_below, spare_copies=spare_copies
+    )
 
 
 @dataclasses.dataclass
@@ -95,7 +106,8 @@ class LearningCurve:
     Keys: ``timesteps`` (SB3 slot-steps so far), ``agent_steps`` (live agent-steps so far),
     ``wall_s``, ``mean_distance`` (mean over agents of ``info["distance"]`` at their end; NaN if
     the env has no distance), ``mean_return``, ``env_steps`` (episode length), ``crashed`` (cars
-    destroyed), ``laps`` (sum), ``max_clean_laps``.
+    destroyed), ``laps`` (sum), ``max_clean_laps``; with the adapter's ``reset_below`` > 1 also
+    ``cut_short`` (agents truncated by the early reset: their distance is that of a shorter episode).
     """
 
     records: list[dict] = dataclasses.field(default_factory=list)
@@ -182,6 +194,8 @@ class CurveCallback(BaseCallback):
             "laps": int(sum(f.get("lap", 0) for f in finals)),
             "max_clean_laps": int(max((f.get("clean_laps", 0) for f in finals), default=0)),
         }
+        if "cut_short" in summary:  # ParallelEnvVecEnv(reset_below > 1): agents truncated early
+            record["cut_short"] = int(summary["cut_short"])
         if finals and "captured" in finals[0]:  # predator_prey_v0: prey caught (or caught by us)
             record["captured"] = float(np.mean([bool(f["captured"]) for f in finals]))
             record["time_to_contact"] = float(np.mean([f["time_to_contact"] for f in finals]))
@@ -269,6 +283,8 @@ def train_ppo(
     config: PPOConfig | None = None,
     callback: BaseCallback | None = None,
     opponent: Any = None,
+    reset_below: int = 1,
+    spare_copies: int = 0,
 ) -> tuple[MaskedPPO, LearningCurve]:
     """Train PPO (shared parameters over all agents) and return ``(model, curve)``.
 
@@ -279,12 +295,17 @@ def train_ppo(
     Team envs (``config.role`` set, e.g. ``predator_prey_v0``): only the role's agents are PPO
     slots; ``opponent`` (default ``config.opponent``: ``"bbr"`` or a checkpoint path; or an SB3
     model/policy used frozen, or a callable) drives the other team.
+
+    ``reset_below`` > 1 turns on the adapter's early reset (see :class:`ParallelEnvVecEnv`; off
+    by default): a copy resets once fewer than ``reset_below`` of its agents are running.
+    ``spare_copies`` > 0 turns on slot recycling (off by default): extra env copies start new
+    episodes in the slots of agents that have ended, so fewer rows are waiting slots.
     """
     if config is None:
         if not isinstance(env, str):
             raise ValueError("train_ppo: pass a PPOConfig when env is a factory (the defaults are per env name)")
         config = default_config(env)
-    vec_env = make_vec_env(env, config, opponent)
+    vec_env = make_vec_env(env, config, opponent, reset_below=reset_below, spare_copies=spare_copies)
     curve = LearningCurve()
     try:
         model = build_model(vec_env, config)

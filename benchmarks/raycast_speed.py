@@ -6,8 +6,10 @@ Builds a closed corridor (wobbly oval centreline, walls at +-5 m, segments =
 left wall edges then right wall edges) with ~300 and ~2000 segments and times
 ``cast_fans`` for C = 1, 8, 16, 160 fans x 19 rays (-90..90 deg every 10 deg),
 range 200 m.  "culled" = ``SegmentCuller.cast_fans`` (heading-bin lookup +
-candidate gather + cast); "cand" = ``cast_fans(..., candidates=...)`` with the
-candidate table lookup done outside the timed call.
+candidate gather + cast); "dist" = ``SegmentCuller.cast_fans(..., return_index=False)``
+(distances only: each fan's own candidates, unpadded, the path the race's rangefinders use);
+"cand" = ``cast_fans(..., candidates=...)`` with the candidate table lookup done outside the
+timed call.
 """
 
 from __future__ import annotations
@@ -78,17 +80,21 @@ def main():
               f"seg length ~{np.linalg.norm(sb - sa, axis=1).mean():.2f} m")
         print(f"  culler build {build:.2f} s, K={cul.width} "
               f"(mean {cul.counts.mean():.0f}, median {np.median(cul.counts):.0f} candidates per station/bin)")
-        print(f"  {'C':>4} {'brute us':>10} {'culled us':>10} {'cand us':>9} {'brute/culled':>13}  max|diff| m")
+        print(f"  {'C':>4} {'brute us':>10} {'culled us':>10} {'dist us':>9} {'cand us':>9} {'brute/culled':>13}  "
+              "max|diff| m (culled, dist)")
         for cc in (1, 8, 16, 160):
             o, st = random_origins(rng, c, nrm, cc)
             h = rng.uniform(-np.pi, np.pi, cc)
             cand = cul.candidates(st, h)
             d_b, _ = cast_fans(o, h, FAN19, sa, sb, MAX_RANGE)
             d_c, _ = cul.cast_fans(o, h, FAN19, st)
+            d_d, _ = cul.cast_fans(o, h, FAN19, st, return_index=False)
             tb = per_call_us(lambda: cast_fans(o, h, FAN19, sa, sb, MAX_RANGE))
             tc = per_call_us(lambda: cul.cast_fans(o, h, FAN19, st))
+            td = per_call_us(lambda: cul.cast_fans(o, h, FAN19, st, return_index=False))
             tk = per_call_us(lambda: cast_fans(o, h, FAN19, sa, sb, MAX_RANGE, candidates=cand))
-            print(f"  {cc:>4} {tb:>10.1f} {tc:>10.1f} {tk:>9.1f} {tb / tc:>13.1f}  {np.abs(d_b - d_c).max():.2e}")
+            print(f"  {cc:>4} {tb:>10.1f} {tc:>10.1f} {td:>9.1f} {tk:>9.1f} {tb / tc:>13.1f}  "
+                  f"{np.abs(d_b - d_c).max():.2e}, {np.abs(d_b - d_d).max():.2e}")
 
 
 if __name__ == "__main__":

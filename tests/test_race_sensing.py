@@ -79,3 +79,65 @@ def test_sensor_noise_is_seeded_and_bounded():
     np.testing.assert_array_equal(first["car_0"], again["car_0"])
     assert not np.array_equal(first["car_0"], other["car_0"])
     assert env.observation_space("car_0").contains(first["car_0"])
+
+
+@pytest.mark.parametrize("track_name", ["circuit", "oval"])
+def test_unpadded_distance_kernel_equals_padded_cast(track_name):
+    """SegmentCuller.cast_fans(return_index=False) (each fan's own candidates, end-point side
+    test) gives the distances of the padded (C, A, K) kernel; so does the simulation's
+    unchecked entry point."""
+    track = make_track(track_name)
+    sensing = track_sensing(track)
+    culler = sensing.culler
+    rng = np.random.default_rng(11)
+    n = 400
+    points, headings = track.point_at(rng.uniform(0, track.length, n))
+    lateral = rng.uniform(-1, 1, n) * (track.width / 2 - 0.95)
+    points = points + lateral[:, None] * np.stack([-np.sin(headings), np.cos(headings)], axis=1)
+    headings = headings + rng.uniform(-1.3, 1.3, n)
+    edges = track.project(points).index
+    stations = sensing.station_of_edge[edges]
+    for angles, max_range in (
+        (sensors.TRACK_RAY_ANGLES, sensors.TORCS_RANGE),
+        (sensors.LASER_RAY_ANGLES, sensors.LASER_RANGE),
+    ):
+        fast, index = culler.cast_fans(points, headings, angles, stations, max_range, return_index=False)
+        padded, _ = culler.cast_fans(points, headings, angles, stations, max_range, return_index=True)
+        assert index is None
+        np.testing.assert_allclose(fast, padded, rtol=0, atol=1e-9)
+        assert np.array_equal(fast == max_range, padded == max_range)  # misses are exactly max_range
+        for size in (1, 8):  # the simulation's call, a car or a race at a time
+            unchecked = sensing.rangefinders_unchecked(points[:size], headings[:size], edges[:size], angles, max_range)
+            np.testing.assert_allclose(unchecked, padded[:size], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("track_name", ["circuit", "oval", "random"])
+def test_project_near_equals_project(track_name):
+    """The simulation's unchecked projection gives project()'s result bit for bit, including
+    points whose hint is stale (nearest edge on the window's rim: full search)."""
+    track = make_track(track_name, np.random.default_rng(2))
+    rng = np.random.default_rng(9)
+    n = 4000
+    points, _ = track.point_at(rng.uniform(0, track.length, n))
+    points = points + rng.normal(0.0, 3.0, points.shape)
+    hint = (track.project(points).index + rng.integers(-12, 13, n)) % track.num_points
+    for window in (0, 1, 7):
+        expected = track.project(points, hint, window=window)
+        got = track.project_near(points, hint, window)
+        for field, a, b in zip(expected._fields, expected, got):
+            np.testing.assert_array_equal(a, b, err_msg=field)
+
+
+def test_observe_races_stacked_equals_one_by_one():
+    """Several races on one track, observed in one call, see what each race sees alone."""
+    from robo_arena.envs.race.simulation import observe_races
+
+    envs = [race_v0.parallel_env(n_cars=n) for n in (3, 1, 5)]
+    for seed, env in enumerate(envs):
+        env.reset(seed=seed)
+        for _ in range(30):
+            env.step({agent: np.array([0.1 * (seed - 1), 0.8, 0.0]) for agent in env.agents})
+    sims = [env.sim for env in envs]
+    stacked = observe_races(sims)
+    alone = np.concatenate([sim.observe() for sim in sims])
+    np.testing.assert_allclose(stacked, alone, rtol=0, atol=1e-6)

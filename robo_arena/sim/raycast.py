@@ -40,7 +40,9 @@ Candidates / culling
 padding).  Padding entries gather a NaN "sentinel" segment that never hits.
 :class:`SegmentCuller` precomputes, for static geometry, a small candidate
 set for each (station, heading bin); see its docstring for the exactness
-conditions.
+conditions.  Its distance-only path (:meth:`SegmentCuller.fan_distances`)
+uses no padding and no matrix of segment coefficients: it turns each fan's
+own candidates into the fan's frame and tests the sides of the end points.
 """
 
 from __future__ import annotations
@@ -574,6 +576,8 @@ class SegmentCuller:
         self.closed_stations = bool(closed_stations)
         self._bin_scale = nb / (2.0 * math.pi)
         self._table = _SegTable(a, b)
+        self._ends = np.stack([a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]])  # (2, M) complex
+        self._fan_lhs = {}  # ray angles -> (A, 2) [sin, -cos] rows (see fan_distances)
         s_count, p_count = sp.shape[:2]
         m = a.shape[0]
         self.n_stations = s_count
@@ -722,6 +726,7 @@ class SegmentCuller:
             table[s0:s1, :, :kk] = blk
         self.table = table
         self.counts = np.concatenate(counts, axis=0)  # (S, n_heading_bins)
+        self._counts_positive = bool(self.counts.all())  # every (station, bin) has candidates
 
     # -- runtime ------------------------------------------------------------
     @property
@@ -746,12 +751,24 @@ class SegmentCuller:
 
         ``max_range`` defaults to (and must not exceed) the build range.
         Returns distances (C, A) and segment indices (C, A) (None with
-        ``return_index=False``, which is a little faster).
+        ``return_index=False``, which is about twice as fast: see
+        :meth:`fan_distances`).
         """
         r = self.max_range if max_range is None else _range(max_range)
         if r > self.max_range * (1 + 1e-12):
             raise ValueError(f"max_range {r} exceeds the culler's build range {self.max_range}")
         o = _points("origins", origins)
+        if not return_index and self._table.m:
+            h = np.asarray(headings, dtype=np.float64)
+            ang = np.asarray(ray_angles, dtype=np.float64)
+            st = np.asarray(station_index)
+            if h.shape != (o.shape[0],):
+                raise ValueError(f"headings must have shape ({o.shape[0]},) to match origins, got {h.shape}")
+            if ang.ndim != 1:
+                raise ValueError(f"ray_angles must have shape (A,), got {ang.shape}")
+            if st.shape != (o.shape[0],):
+                raise ValueError("station_index must have shape (C,) matching origins")
+            return self.fan_distances(o, h, ang, st, r), None
         dx, dy = _fan_dirs(headings, ray_angles, o.shape[0])
         b = self.heading_bin(headings)
         if b.shape != (o.shape[0],):
@@ -761,6 +778,58 @@ class SegmentCuller:
         if cand.shape[0] != o.shape[0]:
             raise ValueError("station_index must have shape (C,) matching origins")
         return _cast_core(o[:, 0], o[:, 1], dx, dy, self._table, r, cand, need_index=return_index)
+
+    def fan_distances(self, o, h, ang, st, max_range):
+        """Distances only, (C, A): every fan's own candidates, without padding, in its car frame.
+
+        No argument checks (:meth:`cast_fans` with ``return_index=False`` checks, then calls
+        this): ``o`` (C, 2) float64 origins, ``h`` (C,) float64 headings, ``ang`` (A,)
+        float64 ray angles, ``st`` (C,) int stations, ``max_range`` <= the build range.
+
+        The candidates of all fans are laid end to end (S = the sum of the fans' counts, not
+        C x the largest count) and turned into each fan's frame, where the rays' directions
+        ``(cos a, sin a)`` are the same for every fan. With ``w_a, w_b`` the segment's end
+        points relative to the origin and ``c_x = cross(w_x, d)``, a ray hits the segment when
+        ``c_a c_b <= 0`` (the end points lie on both sides of the ray's line; a shared vertex
+        gives both of its segments the same value, so no ray slips through a polyline) and
+        ``1 / t = (c_a - c_b) / cross(w_a, w_b) > 0``; the nearest hit is the largest
+        ``1 / t``: one segmented ``fmax.reduceat`` over the (A, S) blocks. About 30 numpy
+        calls, on about half as many (ray, segment) pairs as the padded (C, A, K) product.
+        """
+        c = o.shape[0]
+        a = ang.shape[0]
+        if c == 0 or a == 0:
+            return np.full((c, a), max_range)
+        bins = np.rint(h * self._bin_scale).astype(np.intp) % self.n_heading_bins
+        count = self.counts[st, bins]
+        if not self._counts_positive and not count.all():
+            # a fan without candidates: reduceat needs non-empty runs; the padded kernel copes
+            dist, _ = _cast_core(o[:, 0], o[:, 1], *_fan_dirs(h, ang, c), self._table, max_range,
+                                 self.table[st, bins], need_index=False)
+            return dist
+        key = ang.tobytes()
+        lhs = self._fan_lhs.get(key)
+        if lhs is None:
+            lhs = self._fan_lhs[key] = np.stack([np.sin(ang), -np.cos(ang)], axis=1)  # (A, 2)
+        cand = self.table[st, bins]
+        sel = cand[cand >= 0]  # fan after fan, ascending within each
+        origin = np.ascontiguousarray(o).view(np.complex128)[:, 0]
+        # end points relative to the origin, turned by -heading: (2, S) complex, a then b
+        z = (self._ends.take(sel, axis=1) - np.repeat(origin, count)) * np.repeat(np.exp(-1j * h), count)
+        zf = z.view(np.float64).reshape(2, -1, 2)  # (2, S, [x, y])
+        side = np.matmul(lhs, zf.transpose(0, 2, 1))  # (2, A, S): cross(w, d) = wx dy - wy dx
+        ca, cb = side[0], side[1]
+        cross_ab = zf[0, :, 0] * zf[1, :, 1] - zf[0, :, 1] * zf[1, :, 0]  # cross(w_a, w_b)
+        cross_ab[cross_ab == 0.0] = 1e-300  # origin on the segment's line: no 0 * inf below
+        straddle = ca * cb
+        np.subtract(ca, cb, out=ca)
+        ca *= 1.0 / cross_ab  # 1 / t along the ray (< 0: behind)
+        np.putmask(ca, straddle > 0.0, 0.0)  # both end points on one side: no hit
+        inv_t = np.fmax.reduceat(ca, np.cumsum(count) - count, axis=1).T  # (C, A) largest 1 / t
+        dist = np.full((c, a), max_range)
+        np.divide(1.0, inv_t, out=dist, where=inv_t * max_range > 1.0)  # hits within range
+        np.copyto(dist, 0.0, where=dist < _EPS_T)
+        return dist
 
 
 # ------------------------------------------------------------------ round bodies

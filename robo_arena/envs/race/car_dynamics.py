@@ -106,6 +106,99 @@ def engine_force(spec: CarSpec, gear: np.ndarray, forward_speed: np.ndarray) -> 
     return scale * (0.75 + x * (0.5 - 0.5 * x)) * (x < 1.0)
 
 
+class _Constants:
+    """Per-spec numbers of :func:`substep_velocities`, computed once (tables by gear + 1)."""
+
+    def __init__(self, spec: CarSpec):
+        self.max_accel = spec.grip * GRAVITY
+        self.drive_limit = self.max_accel * spec.rear_axle_load_fraction
+        self.inv_top = 1.0 / _GEAR_TOP
+        # engine_force / mass = scale * (0.75 + x (0.5 - 0.5 x)) = half_scale * (1.5 + x (1 - x))
+        self.half_accel = 0.5 * (spec.engine_power / 0.75) * _GEAR_SIGN / _GEAR_TOP / spec.mass
+        self.drag = 0.5 * AIR_DENSITY * spec.drag_area / spec.mass
+        self.rolling = spec.rolling_resistance * GRAVITY
+        self.steer_gain = spec.max_steer
+        self.inv_wheelbase = 1.0 / spec.wheelbase
+        self.yaw_accel = self.max_accel * spec.mass * spec.wheelbase / spec.moment
+        self.slip_recovery_time = spec.slip_recovery_time
+        self.shift_up = SHIFT_UP_FRACTION * GEAR_TOP_SPEED[1:6]
+
+
+_CONSTANTS: dict[CarSpec, _Constants] = {}
+
+
+def _constants(spec: CarSpec) -> _Constants:
+    constants = _CONSTANTS.get(spec)
+    if constants is None:
+        constants = _CONSTANTS[spec] = _Constants(spec)
+    return constants
+
+
+def steer_yaw_gain(spec: CarSpec, steer: np.ndarray) -> np.ndarray:
+    """(n,) kinematic yaw rate per m/s of forward speed, ``tan(steer * max_steer) / wheelbase``."""
+    return np.tan(steer * spec.max_steer) * (1.0 / spec.wheelbase)
+
+
+def substep_velocities(
+    spec: CarSpec,
+    heading: np.ndarray,
+    velocity: np.ndarray,
+    yaw_rate: np.ndarray,
+    yaw_gain: np.ndarray,
+    throttle: np.ndarray,
+    brake: np.ndarray,
+    gear: np.ndarray | None,
+    dt: float,
+    out: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`velocity_update` with the steering given as :func:`steer_yaw_gain` (computed once
+    per control step) and ``velocity`` as an (n,) complex array ``vx + i vy``; writes the new
+    ``vx, vy, omega`` into ``out`` (n, 3) if given. Complex numbers turn the world-frame
+    velocity into the car frame and back with one multiplication each."""
+    k = _constants(spec)
+    turn = np.exp(1j * heading)  # the car's axis as a unit complex number
+    car_frame = velocity * turn.conjugate()
+    u = car_frame.real  # forward speed
+    w = car_frame.imag  # lateral speed (left positive)
+    max_accel = k.max_accel
+    if gear is None:
+        gear = 1 + k.shift_up.searchsorted(u, side="right")  # automatic_gear(u)
+    index = gear + 1
+
+    # Longitudinal: engine (rear-axle grip limited), resistance, brakes.
+    speed = np.abs(u)
+    x = speed * k.inv_top[index]  # rev fraction
+    drive = (throttle * k.half_accel[index]) * (1.5 + x * (1.0 - x)) * (x < 1.0)
+    drive = np.minimum(np.maximum(drive, -k.drive_limit), k.drive_limit)
+    resistance = k.drag * u * speed + k.rolling * np.tanh(u)  # tanh: smooth sign(u) near standstill
+    u_after_drive = u + (drive - resistance) * dt
+    u_new = np.copysign(np.maximum(np.abs(u_after_drive) - brake * (max_accel * dt), 0.0), u_after_drive)
+    accel_x = (u_new - u) * (1.0 / dt)
+
+    # Lateral: friction circle; the yaw rate the tyres can hold at this speed.
+    lateral_capacity = np.sqrt(np.maximum(max_accel * max_accel - accel_x * accel_x, 0.0))
+    yaw_limit = lateral_capacity / np.maximum(np.abs(u_new), 1e-3)
+    target_yaw = np.minimum(np.maximum(u_new * yaw_gain, -yaw_limit), yaw_limit)
+    # Yaw acceleration is grip-limited too (front and rear axles push in opposite senses).
+    max_yaw_change = k.yaw_accel * dt
+    yaw_new = yaw_rate + np.minimum(np.maximum(target_yaw - yaw_rate, -max_yaw_change), max_yaw_change)
+
+    # Lateral tyre force: follow the turn (u * omega) and cancel side slip, within capacity.
+    # (The body turns by yaw * dt during the step, so a_y = u * yaw keeps w at 0 and the
+    # extra term relaxes existing slip; stable because the time constant is >= dt.)
+    desired_lateral = u_new * yaw_new - w * (1.0 / max(k.slip_recovery_time, dt))
+    accel_y = np.minimum(np.maximum(desired_lateral, -lateral_capacity), lateral_capacity)
+
+    # Integrate in the world frame: forward change along the heading, tyre force sideways.
+    new_velocity = velocity + (accel_x + 1j * accel_y) * (turn * dt)
+    if out is None:
+        out = np.empty((len(heading), 3))
+    out[:, 0] = new_velocity.real
+    out[:, 1] = new_velocity.imag
+    out[:, 2] = yaw_new
+    return out, gear
+
+
 def velocity_update(
     spec: CarSpec,
     heading: np.ndarray,
@@ -122,44 +215,13 @@ def velocity_update(
     ``heading`` (n,) rad, ``velocity`` (n, 2) m/s, ``yaw_rate`` (n,) rad/s; controls (n,):
     ``steer`` in [-1, 1] (> 0 left), ``throttle`` and ``brake`` in [0, 1], ``gear`` int in
     {-1, 0, 1..6}, or None for the automatic gearbox. (Written with few numpy calls: at 1-16
-    cars the call overhead, not the arithmetic, is the cost.)
+    cars the call overhead, not the arithmetic, is the cost; the simulation calls
+    :func:`substep_velocities` directly, with the steering term computed once per step.)
     """
-    cos_h, sin_h = np.cos(heading), np.sin(heading)
-    vx, vy = velocity[:, 0], velocity[:, 1]
-    u = vx * cos_h + vy * sin_h  # forward speed
-    w = vy * cos_h - vx * sin_h  # lateral speed (left positive)
-    max_accel = spec.grip * GRAVITY
-    if gear is None:
-        gear = automatic_gear(u)
-
-    # Longitudinal: engine (rear-axle grip limited), resistance, brakes.
-    drive_limit = max_accel * spec.rear_axle_load_fraction
-    drive = throttle * engine_force(spec, gear, u) * (1.0 / spec.mass)
-    drive = np.minimum(np.maximum(drive, -drive_limit), drive_limit)
-    drag = (0.5 * AIR_DENSITY * spec.drag_area / spec.mass) * u * np.abs(u)
-    rolling = (spec.rolling_resistance * GRAVITY) * np.tanh(u)  # smooth sign(u) near standstill
-    u_after_drive = u + (drive - drag - rolling) * dt
-    u_new = np.copysign(np.maximum(np.abs(u_after_drive) - brake * (max_accel * dt), 0.0), u_after_drive)
-    accel_x = (u_new - u) * (1.0 / dt)
-
-    # Lateral: friction circle; the yaw rate the tyres can hold at this speed.
-    lateral_capacity = np.sqrt(np.maximum(max_accel**2 - accel_x * accel_x, 0.0))
-    kinematic_yaw = u_new * np.tan(steer * spec.max_steer) * (1.0 / spec.wheelbase)
-    yaw_limit = lateral_capacity / np.maximum(np.abs(u_new), 1e-3)
-    target_yaw = np.minimum(np.maximum(kinematic_yaw, -yaw_limit), yaw_limit)
-    # Yaw acceleration is grip-limited too (front and rear axles push in opposite senses).
-    max_yaw_change = max_accel * spec.mass * spec.wheelbase / spec.moment * dt
-    yaw_new = yaw_rate + np.minimum(np.maximum(target_yaw - yaw_rate, -max_yaw_change), max_yaw_change)
-
-    # Lateral tyre force: follow the turn (u * omega) and cancel side slip, within capacity.
-    # (The body turns by yaw * dt during the step, so a_y = u * yaw keeps w at 0 and the
-    # extra term relaxes existing slip; stable because the time constant is >= dt.)
-    desired_lateral = u_new * yaw_new - w * (1.0 / max(spec.slip_recovery_time, dt))
-    accel_y = np.minimum(np.maximum(desired_lateral, -lateral_capacity), lateral_capacity)
-
-    # Integrate in the world frame: forward change along the heading, tyre force sideways.
-    new_state = np.empty((len(heading), 3))
-    new_state[:, 0] = vx + (accel_x * cos_h - accel_y * sin_h) * dt
-    new_state[:, 1] = vy + (accel_x * sin_h + accel_y * cos_h) * dt
-    new_state[:, 2] = yaw_new
-    return new_state, gear
+    velocity = np.asarray(velocity, dtype=np.float64)
+    complex_velocity = velocity[:, 0] + 1j * velocity[:, 1]
+    gear = None if gear is None else np.asarray(gear)
+    return substep_velocities(
+        spec, np.asarray(heading, dtype=np.float64), complex_velocity, yaw_rate,
+        steer_yaw_gain(spec, np.asarray(steer, dtype=np.float64)), throttle, brake, gear, dt,
+    )

@@ -155,7 +155,12 @@ class RaceEnv(SimulationEnv):
         sim = self.sim
         rows = [self.agent_index[agent] for agent in stepping]
         controls = np.zeros((sim.n, 4))
-        controls[rows] = self._controls(batch)
+        if self.config.action_type == "discrete":
+            controls[rows] = self._controls(batch)
+        elif len(rows) == sim.n:  # every car still racing: rows are 0 .. n-1
+            controls[:, : batch.shape[1]] = batch
+        else:
+            controls[rows, : batch.shape[1]] = batch
         events = sim.step(controls)
         observations = sim.observe()
         truncate_all = sim.steps >= self.config.max_steps

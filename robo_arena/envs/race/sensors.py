@@ -67,6 +67,13 @@ def _off_diagonal(n: int) -> np.ndarray:
     return mask
 
 
+@functools.lru_cache(maxsize=None)
+def _row_starts(n: int) -> np.ndarray:
+    starts = (np.arange(n) * OPPONENT_SECTORS)[:, None]
+    starts.setflags(write=False)
+    return starts
+
+
 def opponent_distances(
     positions: np.ndarray, headings: np.ndarray, present: np.ndarray, race: np.ndarray | None = None
 ) -> np.ndarray:
@@ -77,20 +84,21 @@ def opponent_distances(
     several races stacked together see only the cars of their own race.
     """
     n = len(positions)
-    result = np.full((n, OPPONENT_SECTORS), np.inf)
     if n < 2:
-        return result
+        return np.full((n, OPPONENT_SECTORS), np.inf)
     offsets = positions[None, :, :] - positions[:, None, :]  # (i, j, 2): j seen from i
-    distance = np.hypot(offsets[..., 0], offsets[..., 1])
-    bearing = np.arctan2(offsets[..., 1], offsets[..., 0]) - headings[:, None]
+    dx, dy = offsets[..., 0], offsets[..., 1]
+    distance = np.hypot(dx, dy)
+    bearing = np.arctan2(dy, dx) - headings[:, None]
     clockwise_from_behind = np.mod(np.pi - bearing, 2 * np.pi)  # 0 = straight behind (+180 deg)
     sector = np.minimum((clockwise_from_behind // SECTOR_WIDTH).astype(np.int64), OPPONENT_SECTORS - 1)
     valid = present[None, :] & _off_diagonal(n)
     if race is not None:
         valid &= race[None, :] == race[:, None]
-    rows, cols = np.nonzero(valid)
-    np.minimum.at(result, (rows, sector[rows, cols]), distance[rows, cols])
-    return result
+    sector += _row_starts(n)  # index into the flat (n * 36) result
+    result = np.full(n * OPPONENT_SECTORS, np.inf)
+    np.minimum.at(result, sector[valid], distance[valid])  # (1-D ufunc.at has a fast path)
+    return result.reshape(n, OPPONENT_SECTORS)
 
 
 def torcs_observation(
@@ -106,19 +114,20 @@ def torcs_observation(
 ) -> np.ndarray:
     """Assemble the (n, 60) float32 torcs observation (inputs in SI units)."""
     n = len(angle)
-    track = np.minimum(rangefinders, TORCS_RANGE) / TORCS_RANGE
-    opp = np.minimum(opponents, TORCS_RANGE) / TORCS_RANGE
-    if noise > 0:
-        track = np.clip(track + rng.normal(0.0, noise * WALL_NOISE, track.shape), 0.0, 1.0)
-        opp = np.clip(opp + rng.normal(0.0, noise * OPPONENT_NOISE, opp.shape), 0.0, 1.0)
     obs = np.empty((n, 60), np.float32)
-    obs[:, 0] = angle / np.pi
-    obs[:, 1] = np.minimum(np.maximum(track_pos, -1.0), 1.0)  # (np.clip is slower on small arrays)
-    obs[:, 2:21] = track
-    obs[:, 21] = np.minimum(np.maximum(forward_speed * (1.0 / SPEED_SCALE), -1.0), 1.0)
-    obs[:, 22] = np.minimum(np.maximum(lateral_speed * (1.0 / SPEED_SCALE), -1.0), 1.0)
-    obs[:, 23] = gear / 6.0
-    obs[:, 24:60] = opp
+    if noise > 0:
+        track = np.minimum(rangefinders, TORCS_RANGE) / TORCS_RANGE
+        opp = np.minimum(opponents, TORCS_RANGE) / TORCS_RANGE
+        obs[:, 2:21] = np.clip(track + rng.normal(0.0, noise * WALL_NOISE, track.shape), 0.0, 1.0)
+        obs[:, 24:60] = np.clip(opp + rng.normal(0.0, noise * OPPONENT_NOISE, opp.shape), 0.0, 1.0)
+    else:  # (the float64 results are rounded once, into the float32 columns)
+        np.divide(np.minimum(rangefinders, TORCS_RANGE), TORCS_RANGE, out=obs[:, 2:21])
+        np.divide(np.minimum(opponents, TORCS_RANGE), TORCS_RANGE, out=obs[:, 24:60])
+    np.divide(angle, np.pi, out=obs[:, 0])
+    np.minimum(np.maximum(track_pos, -1.0), 1.0, out=obs[:, 1])  # (np.clip is slower on small arrays)
+    np.minimum(np.maximum(forward_speed * (1.0 / SPEED_SCALE), -1.0), 1.0, out=obs[:, 21])
+    np.minimum(np.maximum(lateral_speed * (1.0 / SPEED_SCALE), -1.0), 1.0, out=obs[:, 22])
+    np.divide(gear, 6.0, out=obs[:, 23])
     return obs
 
 

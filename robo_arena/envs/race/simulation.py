@@ -15,7 +15,7 @@ import numpy as np
 import pymunk
 
 from robo_arena.envs.race import sensors
-from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, velocity_update
+from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
 from robo_arena.envs.race.tracks import Track, make_track
@@ -148,24 +148,26 @@ class RaceSimulation:
         config, spec = self.config, self.spec
         self.controls = np.where(self.alive[:, None], controls, 0.0)
         steer, throttle, brake, gear_cmd = self.controls.T
-        manual_gear = np.rint(gear_cmd).astype(np.int64)
+        gear = None if config.gearbox == "automatic" else np.rint(gear_cmd).astype(np.int64)
+        yaw_gain = steer_yaw_gain(spec, steer)  # the same in every sub-step
         alive_before = self.alive.copy()
         crashed_now = np.zeros(self.n, bool)
         contact_now = np.zeros(self.n, bool)
 
         speed = np.hypot(self.velocity[:, 0], self.velocity[:, 1])
-        top = float(speed[self.alive].max()) if self.alive.any() else 0.0
+        top = float(speed.max(where=self.alive, initial=0.0))
         reach = (top + spec.grip * GRAVITY * self.dt) * self.dt
         substeps = max(self.min_substeps, math.ceil(reach / MAX_SUBSTEP_TRAVEL))
         dt = self.dt / substeps
-        parked = ~self.alive
-        gear = None if config.gearbox == "automatic" else manual_gear
+        parked = None if alive_before.all() else ~self.alive
         for _ in range(substeps):
             state = self.states.read()
-            new_state, self.gear = velocity_update(
-                spec, state[:, 0], state[:, 3:5], state[:, 5], steer, throttle, brake, gear, dt
+            velocity = state[:, 3:5].view(np.complex128)[:, 0]  # vx + i vy
+            new_state, self.gear = substep_velocities(
+                spec, state[:, 0], velocity, state[:, 5], yaw_gain, throttle, brake, gear, dt
             )
-            new_state[parked] = 0.0
+            if parked is not None:
+                new_state[parked] = 0.0
             self.states.write_velocities(new_state)
             self.space.step(dt)
             if not self.contacts.contacts:
@@ -221,7 +223,7 @@ class RaceSimulation:
 
     def _update_progress(self, racing: np.ndarray, contact: np.ndarray) -> np.ndarray:
         track = self.track
-        projection = track.project(self.position, self.track_index, window=self.projection_window)
+        projection = track.project_near(self.position, self.track_index, self.projection_window)
         self.projection = projection
         delta = projection.s - self.s
         delta -= track.length * np.rint(delta / track.length)  # shortest way round
@@ -302,16 +304,17 @@ def observe_races(sims: list[RaceSimulation]) -> np.ndarray:
     position = stack(lambda sim: sim.position)
     heading = stack(lambda sim: sim.heading)
     edge = stack(lambda sim: sim.projection.index)
-    cos_h, sin_h = np.cos(heading), np.sin(heading)
     velocity = stack(lambda sim: sim.velocity)
-    forward = velocity[:, 0] * cos_h + velocity[:, 1] * sin_h
+    # (vx + i vy) turned by -heading: forward speed + i lateral speed (left positive)
+    car_frame = velocity.view(np.complex128)[:, 0] * np.exp(-1j * heading)
+    forward = car_frame.real
     if config.sensors == "lasers7":
-        lasers = first.sensing.rangefinders(position, heading, edge, sensors.LASER_RAY_ANGLES, sensors.LASER_RANGE)
+        lasers = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.LASER_RAY_ANGLES, sensors.LASER_RANGE)
         return sensors.lasers7_observation(lasers, forward, config.sensor_noise, first.rng)
-    lateral = velocity[:, 1] * cos_h - velocity[:, 0] * sin_h
+    lateral = car_frame.imag
     angle = stack(lambda sim: sim.projection.heading) - heading
     angle = (angle + np.pi) % (2 * np.pi) - np.pi
-    ranges = first.sensing.rangefinders(position, heading, edge, sensors.TRACK_RAY_ANGLES, sensors.TORCS_RANGE)
+    ranges = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.TRACK_RAY_ANGLES, sensors.TORCS_RANGE)
     race = None if len(sims) == 1 else np.repeat(np.arange(len(sims)), [sim.n for sim in sims])
     opponents = sensors.opponent_distances(position, heading, stack(lambda sim: sim.alive), race)
     return sensors.torcs_observation(

@@ -59,6 +59,19 @@ class TrackSensing:
         distances, _ = self.culler.cast_fans(positions, headings, ray_angles, stations, max_range, return_index=False)
         return distances
 
+    def rangefinders_unchecked(
+        self,
+        positions: np.ndarray,
+        headings: np.ndarray,
+        edge_index: np.ndarray,
+        ray_angles: np.ndarray,
+        max_range: float,
+    ) -> np.ndarray:
+        """:meth:`rangefinders` for the simulation's own float64 arrays, without the argument checks."""
+        if max_range > CULL_RANGE:
+            raise ValueError(f"max_range {max_range} exceeds the culling range {CULL_RANGE}")
+        return self.culler.fan_distances(positions, headings, ray_angles, self.station_of_edge[edge_index], max_range)
+
 
 @lru_cache(maxsize=32)
 def _cached(track: Track) -> TrackSensing:

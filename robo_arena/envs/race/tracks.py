@@ -507,6 +507,57 @@ class Track:
                 field[rim] = exact
         return result
 
+    def project_near(self, points: np.ndarray, hint: np.ndarray, window: int) -> TrackProjection:
+        """``project(points, hint, window)`` without its argument checks: the simulation's
+        per-step call, on its own finite float64 (K, 2) positions and (K,) int edge indices.
+
+        The same arithmetic (so the same result, bit for bit) with a few numpy calls fewer:
+        the window's offsets are cached and the winners are picked with one flat index.
+        """
+        n = len(self._a)
+        width = 2 * window + 1
+        if window < 1 or width >= n:
+            return self.project(points, hint, window)
+        near = self.__dict__.get("_near")
+        if near is None:
+            along = np.stack([self.cumulative[:-1], self.edge_length, self._vertex_heading, self._heading_step])
+            near = {"along": along}
+            object.__setattr__(self, "_near", near)
+        k = len(points)
+        offsets = near.get((k, window))
+        if offsets is None:
+            offsets = near[(k, window)] = (np.arange(-window, window + 1), np.arange(k) * width)
+        columns, row_starts = offsets
+        idx = hint[:, None] + columns  # (K, 2W+1)
+        idx %= n
+        z = np.ascontiguousarray(points).view(np.complex128)  # (K, 1) points as x + iy
+        r = z - self._a[idx]  # edge start -> query point
+        dn = self._dn[idx]  # conj(edge vector) / |edge|^2
+        t = (r * dn).real  # projection parameter along each edge
+        t = np.minimum(np.maximum(t, 0.0), 1.0)  # clamp onto the segment
+        e = r - t * self._d[idx]  # nearest point on the segment -> query point
+        col = np.abs(e).argmin(axis=1)
+        flat = row_starts + col
+        best = idx.take(flat)
+        tb = t.take(flat)
+        eb = e.take(flat)
+        side = (eb * dn.take(flat)).imag  # sign of cross(edge, offset): > 0 left of travel
+        at_end = tb >= 1.0
+        if at_end.any():  # a point nearest to vertex i+1 is reported on edge i+1 at t = 0
+            best = np.where(at_end, best + 1, best) % n
+            tb = np.where(at_end, 0.0, tb)
+        lateral = np.copysign(np.abs(eb), side)
+        start, length, vertex_heading, heading_step = near["along"][:, best]
+        s = start + tb * length
+        s[s >= self.length] -= self.length
+        heading = _wrap_angle(vertex_heading + tb * heading_step)  # _heading_on_edge(best, tb)
+        result = TrackProjection(index=best, s=s, lateral=lateral, heading=heading, track_pos=lateral / (0.5 * self.width))
+        rim = col % (width - 1) == 0  # nearest edge on the window's rim: the true nearest may lie outside
+        if rim.any():
+            for field, exact in zip(result, self.project(np.asarray(points)[rim])):  # full search for those
+                field[rim] = exact
+        return result
+
     def point_at(self, s) -> tuple[np.ndarray, np.ndarray]:
         """Centreline positions and headings at arc lengths ``s`` (metres, taken mod length).
 

@@ -34,7 +34,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from baselines.controllers import FeedForward, Recurrent, differential_drive, race_discrete_actions, race_torcs_actions
+from baselines.controllers import (
+    FeedForward,
+    Recurrent,
+    differential_drive,
+    heading_deviation,
+    race_discrete_actions,
+    race_torcs_actions,
+)
 from baselines.evolution import GA, RankGA
 
 STALL_STEPS = 100  # control steps (5 s) ...
@@ -343,8 +350,9 @@ def _wheels(outputs: np.ndarray) -> np.ndarray:
 
 
 def _deviation(outputs: np.ndarray) -> np.ndarray:
-    """Seed 001's one sigmoid output -> the deviation angle as a fraction of the maximum."""
-    return (2.0 * np.asarray(outputs, float) - 1.0).astype(np.float32)
+    """Seed 001's one sigmoid output -> the deviation angle as a fraction of the maximum (the
+    ``angle`` action of phototaxis_v0)."""
+    return heading_deviation(outputs, max_angle=1.0)[..., None].astype(np.float32)
 
 
 def ga_seed002() -> EpisodeGAMethod:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.bbr import bbr_for_env
 from baselines.ppo.config import default_config
 from baselines.ppo.selfplay import FrozenPolicy
 from baselines.ppo.train import StopAfterSeconds, build_model, make_vec_env, train_ppo
@@ -30,16 +31,6 @@ from robo_arena.bench.evaluation import evaluator
 from robo_arena.bench.tasks import get_task
 
 TASK_OF = {"rover_v0": "rover-route-v0", "phototaxis_v0": "phototaxis-v0"}
-
-
-def bbr_for(env_name: str, env):
-    if env_name == "rover_v0":
-        from baselines.bbr.rover import RoverBBR
-
-        return RoverBBR.for_env(env)
-    from baselines.bbr.phototaxis import PhototaxisBBR
-
-    return PhototaxisBBR.for_env(env)
 
 
 def evaluate(task, controller) -> float:
@@ -63,7 +54,7 @@ def main() -> None:
 
     task = dataclasses.replace(task, env_kwargs={**task.env_kwargs, **choices})
     probe = task.make_env()
-    bbr = evaluate(task, bbr_for(args.env, probe))
+    bbr = evaluate(task, bbr_for_env(args.env, probe))
     venv = make_vec_env(args.env, config)
     before = evaluate(task, FrozenPolicy(build_model(venv, config)))
     venv.close()

@@ -20,13 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-# environment -> (module, hand-coded controller with ``for_env(env)``, play's default arguments)
+# environment -> (module, play's default arguments); the BBR of each: baselines.bbr.BBR_CONTROLLERS
 PLAYABLE = {
-    "race_v0": ("robo_arena.race_v0", "baselines.bbr.race:RaceBBR", dict(n_cars=4, max_laps=2, max_steps=3000)),
-    "predator_prey_v0": ("robo_arena.predator_prey_v0", "baselines.bbr.predator_prey:TeamPolicy",
-                         dict(n_predators=1, n_prey=1)),
-    "rover_v0": ("robo_arena.rover_v0", "baselines.bbr.rover:RoverBBR", dict(n_rovers=1)),
-    "phototaxis_v0": ("robo_arena.phototaxis_v0", "baselines.bbr.phototaxis:PhototaxisBBR", dict(n_robots=1)),
+    "race_v0": ("robo_arena.race_v0", dict(n_cars=4, max_laps=2, max_steps=3000)),
+    "predator_prey_v0": ("robo_arena.predator_prey_v0", dict(n_predators=1, n_prey=1)),
+    "rover_v0": ("robo_arena.rover_v0", dict(n_rovers=1)),
+    "phototaxis_v0": ("robo_arena.phototaxis_v0", dict(n_robots=1)),
 }
 ENVIRONMENTS = tuple(PLAYABLE)
 CONTROLLERS = ("bbr", "random")
@@ -49,17 +48,16 @@ def _argument(text: str) -> tuple[str, object]:
 def _make_env(args):
     import importlib
 
-    module, _, defaults = PLAYABLE[args.env]
+    module, defaults = PLAYABLE[args.env]
     kwargs = {**defaults, **dict(args.set)}
     return importlib.import_module(module).parallel_env(**kwargs, render_mode="rgb_array")
 
 
 def _controller(name: str, env_name: str, env):
     if name == "bbr":
-        import importlib
+        from baselines.bbr import bbr_for_env
 
-        module, attribute = PLAYABLE[env_name][1].split(":")
-        return getattr(importlib.import_module(module), attribute).for_env(env)
+        return bbr_for_env(env_name, env)
     rng = np.random.default_rng(0)
     for agent in env.possible_agents:
         env.action_space(agent).seed(int(rng.integers(2**31)))

@@ -80,13 +80,12 @@ class BBRMethod:
 
     def _single_robot(self, task: Task, monitor: LearningCostMonitor, seed: int):
         """rover-route-v0, phototaxis-v0: the BBR plays episodes, and is offered for evaluation."""
-        import importlib
+        from baselines.bbr import bbr_for_env
 
         env = monitor.make_env()
-        name = task.env_module.rsplit(".", 1)[-1].removesuffix("_v0")
-        bbr = getattr(importlib.import_module(f"baselines.bbr.{name}"), f"{name.capitalize()}BBR")
-        monitor.register_controller(lambda: bbr.for_env(env))
-        driver = bbr.for_env(env)
+        env_name = task.env_module.rsplit(".", 1)[-1]
+        monitor.register_controller(lambda: bbr_for_env(env_name, env))
+        driver = bbr_for_env(env_name, env)
         rng = np.random.default_rng(seed)
         while True:
             observations, _ = env.reset(seed=int(rng.integers(2**31)))

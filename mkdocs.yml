@@ -41,5 +41,6 @@ nav:
       - Predator-prey co-evolution: baselines/coevolution.md
       - PPO: baselines/ppo.md
   - Benchmarking your algorithm: benchmarking-your-algorithm.md
+  - Results: results.md
   - API: api.md
   - Changelog: changelog.md

@@ -7,7 +7,11 @@ they do not collide. A race ends when every car has crashed or finished, or when
 gained a metre in 5 s (a stuck race, seed 000's time limit).
 
 * ``ga-seed003``: seed 003's GA (10 cars a generation, the two longest survivors are the
-  parents), lasers7 sensors, discrete actions, an 8-64-64-2 sigmoid network (their 2x64).
+  parents), lasers7 sensors, discrete actions, an 8-64-64-2 sigmoid network (their 2x64);
+  ``ga-seed003-c5``: the same with 5 cars a generation. Fitness is the distance driven, not
+  seed 003's survival time ("selects two agents which survives the longest time"): their cars
+  could not stop, ours can, and survival-time selection (tried, with and without counting a
+  car that stops moving as out) breeds cars that crawl or stop before the hairpin.
 * ``rankga-seed000``: seed 000's RankGA (80 individuals, 8 cars per race), torcs sensors,
   manual gearbox, the 60-10-5 network; ranked by distance, then time. ``rankga-seed000-k1``,
   ``-k2``, ``-k4``, ``-k16``: the same with 1, 2, 4, 16 cars per race (seed 000 Table 4, on
@@ -15,14 +19,17 @@ gained a metre in 5 s (a stuck race, seed 000's time limit).
 * ``ga-seed004`` (hunt-v0): seed 004's GA evolving the predator's recurrent network against the
   BBR prey (a population of 20 instead of 100, 2 epochs per genome instead of 4, to fit a
   laptop budget); its best genome is what the monitor evaluates. On ``evade-v0`` the same GA
-  evolves the prey against the BBR predator.
+  evolves the prey against the BBR predator. ``ga-seed004-light``: with the 8 ambient-light
+  inputs (seed 004's setup B); ``ga-seed004-modular``: the modular network with light inputs
+  (setup C).
 * ``ga-seed002`` (rover-route-v0): seed 002's GA (80 genomes, elite 12, crossover 0.9, mutation
   0.03) on its [10, 10, 10, 10, 2] MLP over the ``front6`` sensors; a genome plays one episode
   with the beacon lit and one unlit and scores the sum of their Eq. 1-3 fitness.
 * ``ga-seed001-trnn``, ``ga-seed001-pnn`` (phototaxis-v0): seed 001's GA (30 genotypes, mutation
   rate 0.5, PARTIAL mutation) on its recurrent TRNN with pre-selected signs (PRESEL, the paper's
   best configuration) or its plastic PNN (random init); one episode on a new layout per genome
-  and generation, fitness Eq. 2, the idealised deviation-angle action.
+  and generation, fitness Eq. 2, the idealised deviation-angle action. ``ga-seed001-trnn-random``,
+  ``-total``, ``-random-total``: the TRNN with RANDOM init and/or TOTAL mutation (seed 001 §2.5).
 * ``coevolution-seed004`` (hunt-v0, evade-v0): seed 004's co-evolution of both sides (depth-1
   hall of fame); every epoch of either population is charged, the task's side's latest
   champion is evaluated.
@@ -36,6 +43,7 @@ import numpy as np
 
 from baselines.controllers import (
     FeedForward,
+    ModularRecurrent,
     Recurrent,
     differential_drive,
     heading_deviation,
@@ -121,11 +129,18 @@ class NeuroEvolutionMethod:
         return distance, time
 
 
-def ga_seed003() -> NeuroEvolutionMethod:
-    setup = _Setup("lasers7", "discrete", "automatic", (64, 64), 2, 10)
+def ga_seed003(cars_per_generation: int = 10) -> NeuroEvolutionMethod:
+    setup = _Setup("lasers7", "discrete", "automatic", (64, 64), 2, cars_per_generation)
+    name = "ga-seed003" if cars_per_generation == 10 else f"ga-seed003-c{cars_per_generation}"
     return NeuroEvolutionMethod(
-        "ga-seed003", setup, lambda n, rng: GA.preset("seed003", n, rng), race_discrete_actions, criteria=False
+        name, setup, lambda n, rng: GA.preset("seed003", n, rng, pop_size=cars_per_generation),
+        race_discrete_actions, criteria=False,
     )
+
+
+def ga_seed003_c5() -> NeuroEvolutionMethod:
+    """Seed 003's GA with 5 cars a generation (their slower configuration: 10,851 cars)."""
+    return ga_seed003(5)
 
 
 def rankga_seed000(cars_per_race: int = 8) -> NeuroEvolutionMethod:
@@ -191,19 +206,24 @@ class HuntGAMethod:
     and scores its side's mean Eq. 4 fitness; the best genome so far is offered to the monitor's
     evaluations."""
 
-    name = "ga-seed004"
-
-    def __init__(self, population: int = 20, epochs: int = 2):
+    def __init__(self, population: int = 20, epochs: int = 2, network: str = "recurrent",
+                 light_sensors: bool = False, name: str = "ga-seed004"):
+        if network not in ("recurrent", "modular"):
+            raise ValueError(f"network={network!r}; allowed: 'recurrent', 'modular'")
         self.population = population
         self.epochs = epochs
+        self.network = network
+        self.light_sensors = light_sensors
+        self.name = name
 
     def train(self, task, monitor, seed: int):
         from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy
 
         role = task.extra.get("role", "predator")
-        env = monitor.make_env()
+        env = monitor.make_env(**({"light_sensors": True} if self.light_sensors else {}))
         config = env.unwrapped.config
-        network = Recurrent.seed004(n_in=env.observation_space("predator_0").shape[0])
+        n_in = env.observation_space("predator_0").shape[0]
+        network = Recurrent.seed004(n_in=n_in) if self.network == "recurrent" else ModularRecurrent(n_in=n_in)
         rng = np.random.default_rng(seed)
         elites = max(1, self.population // 20)
         algorithm = GA.preset("seed004", network.n_params, rng, pop_size=self.population, n_elite=elites)
@@ -227,6 +247,17 @@ class HuntGAMethod:
 
 def ga_seed004() -> HuntGAMethod:
     return HuntGAMethod()
+
+
+def ga_seed004_light() -> HuntGAMethod:
+    """ga-seed004 with the 8 ambient-light sensors (seed 004 §4.1: 26 inputs instead of 18)."""
+    return HuntGAMethod(light_sensors=True, name="ga-seed004-light")
+
+
+def ga_seed004_modular() -> HuntGAMethod:
+    """Seed 004's setup C: its modular network (2 modules of a decision neuron + 4 value neurons)
+    with the ambient-light inputs; compare it with ``ga-seed004-light`` (setup B)."""
+    return HuntGAMethod(network="modular", light_sensors=True, name="ga-seed004-modular")
 
 
 class CoevolutionMethod:
@@ -364,12 +395,31 @@ def ga_seed002() -> EpisodeGAMethod:
 
 
 def ga_seed001_trnn() -> EpisodeGAMethod:
+    return _ga_seed001_trnn_variant("ga-seed001-trnn", "presel", "partial")
+
+
+def _ga_seed001_trnn_variant(name: str, init: str, mutation: str) -> EpisodeGAMethod:
+    """Seed 001's TRNN with its init (``presel`` | ``random``: U[-2, 2]) x mutation (``partial``:
+    R in [-0.25, 0.25] | ``total``: R in [-2, 2]) configurations, the grid of its §3."""
     from baselines.controllers import TRNN
 
-    return EpisodeGAMethod(
-        "ga-seed001-trnn", "seed001", TRNN, _deviation,
-        env_choices=dict(action_type="angle", reward="fitness"), init_mode="presel", init_high=2.0,
-    )
+    overrides = dict(init_mode="presel", init_high=2.0) if init == "presel" else {}
+    if mutation == "total":
+        overrides["mutation_scale"] = 2.0
+    return EpisodeGAMethod(name, "seed001", TRNN, _deviation,
+                           env_choices=dict(action_type="angle", reward="fitness"), **overrides)
+
+
+def ga_seed001_trnn_random() -> EpisodeGAMethod:
+    return _ga_seed001_trnn_variant("ga-seed001-trnn-random", "random", "partial")
+
+
+def ga_seed001_trnn_total() -> EpisodeGAMethod:
+    return _ga_seed001_trnn_variant("ga-seed001-trnn-total", "presel", "total")
+
+
+def ga_seed001_trnn_random_total() -> EpisodeGAMethod:
+    return _ga_seed001_trnn_variant("ga-seed001-trnn-random-total", "random", "total")
 
 
 def ga_seed001_pnn() -> EpisodeGAMethod:

@@ -8,7 +8,9 @@ Sub-commands so far:
 * ``robo-arena train`` — train one method on one task with one seed; print what it cost.
 * ``robo-arena bench`` — run a grid of methods x tasks x seeds into a results directory.
 * ``robo-arena report DIR`` — build the Markdown report (table, box plots, curves) of a
-  results directory.
+  results directory; given a directory of grids (``results/``, whose ``published/`` folder holds
+  the committed grids and studies) it rebuilds each grid's report and the results page
+  ``docs/results.md`` (``--page``) with the papers' findings.
 """
 
 from __future__ import annotations
@@ -164,10 +166,23 @@ def train(args) -> int:
 
 
 def report(args) -> int:
+    from robo_arena.bench.grid import RESULTS_FILE
     from robo_arena.bench.report import write_report
+    from robo_arena.bench.results_page import grid_folders, write_results_page
 
-    path = write_report(args.results)
-    print(path.read_text())
+    results = Path(args.results)
+    if (results / RESULTS_FILE).exists():
+        path = write_report(results)
+        print(path.read_text())
+        return 0
+    grids = grid_folders(results)
+    if not grids:
+        print(f"robo-arena report: no {RESULTS_FILE} in {results} nor in its grid folders "
+              f"({results}/published/<grid>/ or {results}/<grid>/)", file=sys.stderr)
+        return 2
+    for folder in grids:
+        print(f"report: {write_report(folder)}")
+    print(f"results page: {write_results_page(results, args.page)}")
     return 0
 
 
@@ -211,7 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     benching.set_defaults(func=bench)
 
     reporting = commands.add_parser("report", help="write the Markdown report of a results directory")
-    reporting.add_argument("results", help="results directory")
+    reporting.add_argument("results", help="a results directory, or a directory of grids (results/)")
+    reporting.add_argument("--page", default="docs/results.md",
+                           help="where a directory of grids writes its results page (default: docs/results.md)")
     reporting.set_defaults(func=report)
     return parser
 

@@ -129,12 +129,19 @@ METHODS: dict[str, Callable[[], Method]] = {
     "bbr": BBRMethod,
     "random": RandomMethod,
     "ga-seed003": _lazy("baselines.harness_methods:ga_seed003"),
+    "ga-seed003-c5": _lazy("baselines.harness_methods:ga_seed003_c5"),
     "rankga-seed000": _lazy("baselines.harness_methods:rankga_seed000"),
     **{f"rankga-seed000-k{k}": _lazy(f"baselines.harness_methods:rankga_seed000_k{k}") for k in (1, 2, 4, 16)},
     "ga-seed004": _lazy("baselines.harness_methods:ga_seed004"),
+    "ga-seed004-light": _lazy("baselines.harness_methods:ga_seed004_light"),
+    "ga-seed004-modular": _lazy("baselines.harness_methods:ga_seed004_modular"),
     "coevolution-seed004": _lazy("baselines.harness_methods:coevolution_seed004"),
     "ga-seed002": _lazy("baselines.harness_methods:ga_seed002"),
     "ga-seed001-trnn": _lazy("baselines.harness_methods:ga_seed001_trnn"),
+    **{
+        f"ga-seed001-trnn-{variant}": _lazy(f"baselines.harness_methods:ga_seed001_trnn_{variant.replace('-', '_')}")
+        for variant in ("random", "total", "random-total")
+    },
     "ga-seed001-pnn": _lazy("baselines.harness_methods:ga_seed001_pnn"),
     "ppo": _lazy("baselines.ppo.harness:ppo"),
 }

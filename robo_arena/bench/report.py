@@ -43,7 +43,7 @@ def _boxplot(task: str, summaries, path: Path) -> None:
     axes.set_ylabel(f"learning cost ({summaries[0].runs} runs each)")
     axes.set_title(task)
     figure.tight_layout()
-    figure.savefig(path)
+    figure.savefig(path, metadata={"Software": None})  # no version stamp: a rebuild writes the same bytes
 
 
 def _curves(task: str, results: list[dict], path: Path) -> None:
@@ -77,7 +77,7 @@ def _curves(task: str, results: list[dict], path: Path) -> None:
         if axes.get_legend_handles_labels()[0]:
             axes.legend(fontsize="small")
     figure.tight_layout()
-    figure.savefig(path)
+    figure.savefig(path, metadata={"Software": None})  # no version stamp: a rebuild writes the same bytes
 
 
 def _race_table(task_results: list[dict]) -> list[str]:

@@ -1,0 +1,603 @@
+"""The source papers' findings, each re-measured from committed results files.
+
+A :class:`Finding` names a claim of one of the seed papers, where our data for it lives
+(a grid of the harness under ``results/published/<task>/`` or a study's JSON lines), and a
+function that turns those records into a :class:`Measurement`: what we measured, over how
+many runs (n), a 95 % confidence interval, a figure and a verdict:
+
+* ``held`` — the 95 % interval of the difference lies on the claimed side of zero (for a claim
+  of "little difference": inside the stated equivalence margin);
+* ``not held`` — it lies on the other side (or outside the margin);
+* ``inconclusive`` — the interval straddles the boundary, or the data cannot decide (runs that
+  never reached the target only give a lower bound of their cost);
+* ``not run`` — the grid or study is not in the results; the finding says why and how to run it.
+
+Intervals are percentile bootstraps (scipy, 10,000 resamples, fixed generator), so the page
+is a pure function of the results files: :func:`robo_arena.bench.results_page.write_results_page`
+rebuilds ``docs/results.md`` byte for byte.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from scipy import stats
+
+from robo_arena.bench.grid import load_results
+from robo_arena.bench.stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, bootstrap_ci
+
+HELD, NOT_HELD, INCONCLUSIVE, NOT_RUN = "held", "not held", "inconclusive", "not run"
+EQUIVALENCE_MARGIN = 0.2  # "differ little": the difference of mean scores lies within +-0.2
+
+
+@dataclass(frozen=True)
+class Measurement:
+    ours: str  # what we measured, in one sentence
+    n: str  # runs behind it
+    ci: str  # the 95 % interval the verdict rests on
+    verdict: str
+    detail: tuple[str, ...] = ()  # further lines for the finding's section
+    figure: Path | None = None
+
+
+@dataclass(frozen=True)
+class Finding:
+    id: str
+    paper: str
+    claim: str
+    reference: str  # the paper's own figures
+    sources: tuple[str, ...]  # results folders it reads (under results/published/; SCALE says how made)
+    measure: Callable[["Data", Path], Measurement]
+
+
+class Data:
+    """The records of the published results, by folder name."""
+
+    def __init__(self, root):
+        root = Path(root)
+        self.root = root / "published" if (root / "published").is_dir() else root
+
+    def records(self, folder: str) -> list[dict]:
+        return load_results(self.root / folder)
+
+    def grid(self, folder: str, method: str) -> list[dict]:
+        """One method's runs of a grid, in seed order."""
+        return sorted((r for r in self.records(folder) if r.get("method") == method), key=lambda r: r["seed"])
+
+
+# ---------------------------------------------------------------------------------------------
+# statistics
+
+
+def difference_ci(a, b, paired: bool = False) -> tuple[float, float, float]:
+    """mean(a) - mean(b) and its 95 % percentile-bootstrap interval (independent samples, or
+    paired ones resampled together)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    diff = float(a.mean() - b.mean())
+    if paired:
+        low, high = bootstrap_ci(a - b)
+        return diff, low, high
+    if len(a) < 2 or len(b) < 2 or (np.all(a == a[0]) and np.all(b == b[0])):
+        return diff, diff, diff
+    result = stats.bootstrap(
+        (a, b), lambda x, y, axis=-1: np.mean(x, axis=axis) - np.mean(y, axis=axis), confidence_level=0.95,
+        n_resamples=BOOTSTRAP_RESAMPLES, method="percentile", random_state=np.random.default_rng(BOOTSTRAP_SEED),
+    )
+    return diff, float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def directional_verdict(low: float, high: float) -> str:
+    """For a claim that the difference is positive."""
+    if low > 0:
+        return HELD
+    if high < 0:
+        return NOT_HELD
+    return INCONCLUSIVE
+
+
+def equivalence_verdict(low: float, high: float, margin: float = EQUIVALENCE_MARGIN) -> str:
+    if -margin <= low and high <= margin:
+        return HELD
+    if low > margin or high < -margin:
+        return NOT_HELD
+    return INCONCLUSIVE
+
+
+def best_evaluation(record: dict) -> float:
+    """The best score of a run's evaluations (0 when it never offered a controller)."""
+    return max((e[3] for e in record.get("evaluations") or ()), default=0.0)
+
+
+def _fmt(value: float, digits: int = 2) -> str:
+    text = f"{value:,.{digits}f}"
+    return "0" + text[2:] if text.startswith("-0") and float(text) == 0 else text
+
+
+def _interval(low: float, high: float, digits: int = 2) -> str:
+    return f"[{_fmt(low, digits)}, {_fmt(high, digits)}]"
+
+
+def _mean_ci(values, digits: int = 2) -> str:
+    low, high = bootstrap_ci(np.asarray(values, float))
+    return f"{_fmt(float(np.mean(values)), digits)} {_interval(low, high, digits)}"
+
+
+# ---------------------------------------------------------------------------------------------
+# figures
+
+
+def _figure(width: float = 6.4, height: float = 3.6):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), dpi=100)
+
+
+def save_figure(figure, path: Path) -> Path:
+    """Saved without the matplotlib version in the PNG, so a rebuild rewrites the same bytes."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.tight_layout()
+    figure.savefig(path, metadata={"Software": None})
+    return path
+
+
+def _strip_plot(groups: dict[str, list[float]], ylabel: str, title: str, path: Path, hline=None) -> Path:
+    """One column of dots per group with its mean and 95 % interval."""
+    figure = _figure()
+    axes = figure.add_subplot()
+    for i, (name, values) in enumerate(groups.items()):
+        values = np.asarray(values, float)
+        jitter = np.linspace(-0.12, 0.12, len(values)) if len(values) > 1 else np.zeros(1)
+        axes.plot(i + jitter, values, "o", color=f"C{i}", alpha=0.6)
+        low, high = bootstrap_ci(values)
+        axes.errorbar(i + 0.3, values.mean(), yerr=[[values.mean() - low], [high - values.mean()]], fmt="s",
+                      color="black", capsize=4)
+    if hline is not None:
+        axes.axhline(hline, color="grey", linestyle="--", linewidth=1)
+    axes.set_xticks(range(len(groups)), list(groups), fontsize="small")
+    axes.set_ylabel(ylabel)
+    axes.set_title(title, fontsize="medium")
+    return save_figure(figure, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# measurements
+
+
+def _not_run(missing: str) -> Measurement:
+    return Measurement(ours=f"not run here: {missing}", n="0", ci="—", verdict=NOT_RUN)
+
+
+def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path, label: str,
+                  spread: bool = False) -> Measurement:
+    """Claim: ``better`` costs less than ``worse`` to reach the task's target. A run that never
+    reached it only bounds its cost from below, so its cost is a lower bound (marked)."""
+    a, b = data.grid(folder, better), data.grid(folder, worse)
+    if not a or not b:
+        return _not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
+    cost_a = [r["cost"] for r in a]
+    cost_b = [r["cost"] for r in b]
+    solved_a, solved_b = sum(r["solved"] for r in a), sum(r["solved"] for r in b)
+    diff, low, high = difference_ci(cost_b, cost_a)  # positive: `better` is cheaper
+    verdict = directional_verdict(low, high)
+    reasons = []
+    if verdict == HELD and solved_b < len(b) and solved_a < len(a):
+        verdict = INCONCLUSIVE
+        reasons.append("both methods have runs that never reached the target")
+    elif verdict == HELD and solved_a < len(a):
+        verdict = INCONCLUSIVE  # `better`'s unsolved costs are lower bounds: it may cost more
+        reasons.append(f"{len(a) - solved_a} of {len(a)} {better} runs never reached the target")
+    elif verdict == NOT_HELD and solved_b < len(b):
+        verdict = INCONCLUSIVE
+        reasons.append(f"{len(b) - solved_b} of {len(b)} {worse} runs never reached the target")
+    elif verdict == INCONCLUSIVE and solved_a + solved_b < len(a) + len(b):
+        reasons.append(f"{len(a) - solved_a + len(b) - solved_b} of {len(a) + len(b)} runs never reached the target")
+    success_note = None
+    same_budget = len({r["budget"] for r in a + b}) == 1
+    if verdict == INCONCLUSIVE and reasons and same_budget:
+        # censored costs cannot decide, but with one budget for all, how often each method got
+        # there at all can: the one that reaches the target more often within the same budget
+        # is the cheaper one to learn
+        rate, rate_low, rate_high = difference_ci([float(r["solved"]) for r in a], [float(r["solved"]) for r in b])
+        by_rate = directional_verdict(rate_low, rate_high)
+        success_note = (f"Within the same budget {better} reached the target in {solved_a}/{len(a)} runs and {worse} "
+                        f"in {solved_b}/{len(b)}: difference {_fmt(rate)} {_interval(rate_low, rate_high)}")
+        if by_rate != INCONCLUSIVE:
+            verdict, reasons = by_rate, []
+            success_note += "; the verdict rests on this (the costs of the runs that did not get there are only lower bounds)"
+    task = a[0]["task"]
+    ours = (
+        f"{label} on `{task}`: {better} {_mean_ci(cost_a, 0)} ({solved_a}/{len(a)} reached the target), "
+        f"{worse} {_mean_ci(cost_b, 0)} ({solved_b}/{len(b)})"
+    )
+    detail = [
+        f"Budget {a[0]['budget']:,} agent-steps per run; a run that did not reach the target is charged "
+        "what it cost in the whole budget (a lower bound of its true cost).",
+    ]
+    if spread:
+        sd_a, sd_b = (float(np.std(c, ddof=1)) if len(c) > 1 else 0.0 for c in (cost_a, cost_b))
+        detail.append(f"Spread (standard deviation over runs): {better} {_fmt(sd_a, 0)}, {worse} {_fmt(sd_b, 0)}; "
+                      "the verdict judges the mean only (too few runs to test a difference of spreads).")
+    if success_note:
+        detail.append(success_note + ".")
+    if reasons:
+        detail.append("Why not decided: " + "; ".join(reasons) + ".")
+    figure = _strip_plot({better: cost_a, worse: cost_b}, label, task, figure)
+    return Measurement(ours, f"{len(a)} + {len(b)}", f"{worse} − {better}: {_fmt(diff, 0)} {_interval(low, high, 0)}",
+                       verdict, tuple(detail), figure)
+
+
+def compare_scores(data: Data, folder: str, better: str, worse: str, figure: Path, label: str,
+                   equivalent: bool = False, score=best_evaluation) -> Measurement:
+    """Claim: ``better`` scores higher than ``worse`` (or, ``equivalent``, that they differ by
+    less than :data:`EQUIVALENCE_MARGIN`)."""
+    a, b = data.grid(folder, better), data.grid(folder, worse)
+    if not a or not b:
+        return _not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
+    score_a, score_b = [score(r) for r in a], [score(r) for r in b]
+    diff, low, high = difference_ci(score_a, score_b)
+    verdict = equivalence_verdict(low, high) if equivalent else directional_verdict(low, high)
+    ours = (f"{label} on `{a[0]['task']}`: {better} {_mean_ci(score_a)}, {worse} {_mean_ci(score_b)}")
+    detail = [f"Budget {a[0]['budget']:,} agent-steps per run; score = {label}."]
+    if equivalent:
+        detail.append(f"\"Differ little\" is read as: the 95 % interval of the difference lies within "
+                      f"±{EQUIVALENCE_MARGIN}.")
+    figure = _strip_plot({better: score_a, worse: score_b}, label, a[0]["task"], figure,
+                         hline=a[0].get("target"))
+    return Measurement(ours, f"{len(a)} + {len(b)}", f"{better} − {worse}: {_fmt(diff)} {_interval(low, high)}",
+                       verdict, tuple(detail), figure)
+
+
+def seed003_ga_vs_ppo(data: Data, figure: Path) -> Measurement:
+    return compare_costs(data, "race-clean-laps-v0", "ga-seed003", "ppo", figure, "cars destroyed", spread=True)
+
+
+def seed003_cars_per_generation(data: Data, figure: Path) -> Measurement:
+    return compare_costs(data, "race-clean-laps-v0", "ga-seed003", "ga-seed003-c5", figure, "cars destroyed")
+
+
+CARS_PER_RACE_METHODS = {1: "rankga-seed000-k1", 2: "rankga-seed000-k2", 4: "rankga-seed000-k4",
+                         8: "rankga-seed000", 16: "rankga-seed000-k16"}
+
+
+def seed000_cars_per_race(data: Data, figure: Path) -> Measurement:
+    folder = "race-cars-per-race-v0"
+    runs = {k: data.grid(folder, method) for k, method in CARS_PER_RACE_METHODS.items()}
+    missing = [CARS_PER_RACE_METHODS[k] for k, r in runs.items() if not r]
+    if missing:
+        return _not_run(f"no runs of {', '.join(missing)} in results/published/{folder}/")
+    few = [float(r["solved"]) for k in (1, 2, 4) for r in runs[k]]
+    many = [float(r["solved"]) for k in (8, 16) for r in runs[k]]
+    left = {k: [r["race"]["best_distance_left_m"] for r in rs] for k, rs in runs.items()}
+    finishers = {k: [r["race"]["finishers"] for r in rs] for k, rs in runs.items()}
+    rho, p_value = stats.spearmanr([k for k, v in left.items() for _ in v], [x for v in left.values() for x in v])
+    detail = [
+        "| cars per race | runs | a car finished (runs) | finishers (mean) | best car's distance left (m, median) "
+        "| best time (s, median) | best car's damage (median) | agent-steps to the first finish (median) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for k, rs in runs.items():
+        times = [r["race"]["best_time_s"] for r in rs if r["race"]["best_time_s"] is not None]
+        to_finish = [r["agent_steps"] for r in rs if r["solved"]]
+        detail.append(
+            f"| {k} | {len(rs)} | {sum(r['solved'] for r in rs)} | {np.mean(finishers[k]):.1f} | "
+            f"{np.median(left[k]):,.0f} | {f'{np.median(times):.1f}' if times else '—'} | "
+            f"{np.median([r['race']['best_damage'] for r in rs]):,.0f} | "
+            f"{f'{np.median(to_finish):,.0f}' if to_finish else '—'} |"
+        )
+    detail.append("")
+    detail.append(f"Budget {runs[1][0]['budget']:,} agent-steps per run (the task's default is 10,000,000). "
+                  f"Spearman's rank correlation of cars per race with the best car's distance left: "
+                  f"rho = {rho:.2f} (p = {p_value:.3f}).")
+    if sum(few) + sum(many) == 0:
+        verdict = INCONCLUSIVE
+        ci = "—"
+        detail.append("Why not decided: no run finished the lap within the budget, so finishing cannot "
+                      "collapse; the distance-left column is the only one of Table 4's that varies.")
+        ours = (f"no car finished at any k within the budget; median distance left "
+                f"{', '.join(f'k={k}: {np.median(v):,.0f} m' for k, v in left.items())}")
+    else:
+        diff, low, high = difference_ci(few, many)
+        verdict = directional_verdict(low, high)
+        ci = f"finishing rate k ≤ 4 − k ≥ 8: {_fmt(diff)} {_interval(low, high)}"
+        ours = f"a car finished in {int(sum(few))}/{len(few)} runs with k ≤ 4 and {int(sum(many))}/{len(many)} with k ≥ 8"
+    fig = _figure(9.0, 3.6)
+    left_axes, right_axes = fig.subplots(1, 2)
+    ks = list(runs)
+    left_axes.boxplot([[r["agent_steps"] for r in runs[k]] for k in ks], tick_labels=[str(k) for k in ks])
+    left_axes.set_xlabel("cars per race (k)")
+    left_axes.set_ylabel("agent-steps to the first finish\n(the budget when none)")
+    right_axes.bar([str(k) for k in ks], [np.mean([r["solved"] for r in runs[k]]) for k in ks], color="C1")
+    right_axes.set_xlabel("cars per race (k)")
+    right_axes.set_ylabel("share of runs in which a car finished")
+    right_axes.set_ylim(0, 1)
+    save_figure(fig, figure)
+    return Measurement(ours, " + ".join(str(len(r)) for r in runs.values()), ci, verdict, tuple(detail), figure)
+
+
+def _study_rates(data: Data, arena: str, light: bool) -> list[float]:
+    records = data.records("predator-prey-arena-v0")
+    return [r["capture_rate"] for r in sorted(records, key=lambda r: r["seed"])
+            if r["arena"] == arena and r["predator_light"] == light]
+
+
+def _capture_comparison(data: Data, figure: Path, better: tuple, worse: tuple, names: tuple,
+                        title: str) -> Measurement:
+    """Claim: the BBR predator catches more in condition ``better`` than in ``worse``."""
+    a, b = _study_rates(data, *better), _study_rates(data, *worse)
+    if not a or not b:
+        return _not_run("no records in results/published/predator-prey-arena-v0/")
+    diff, low, high = difference_ci(a, b)
+    verdict = directional_verdict(low, high)
+    epochs = data.records("predator-prey-arena-v0")[0]["epochs"]
+    ours = f"BBR predator's capture rate vs the BBR prey: {names[0]} {_mean_ci(a)}, {names[1]} {_mean_ci(b)}"
+    detail = [f"{len(a)} runs of {epochs} epochs per condition (switched starts; the same starts in every condition)."]
+    _strip_plot({names[0]: a, names[1]: b}, "capture rate", title, figure)
+    return Measurement(ours, f"{len(a)} + {len(b)} runs of {epochs} epochs",
+                       f"{names[0]} − {names[1]}: {_fmt(diff)} {_interval(low, high)}", verdict, tuple(detail), figure)
+
+
+def seed004_obstacles_favour_prey(data: Data, figure: Path) -> Measurement:
+    # claim: capture rate lower in the obstacle arena, i.e. empty - obstacles > 0
+    return _capture_comparison(data, figure, ("empty", False), ("obstacles", False), ("empty", "obstacles"),
+                               "fixed behaviours: empty vs obstacle arena")
+
+
+def seed004_light_helps_predator_bbr(data: Data, figure: Path) -> Measurement:
+    return _capture_comparison(data, figure, ("obstacles", True), ("obstacles", False),
+                               ("with light sensors", "without"), "BBR predator in the obstacle arena")
+
+
+def seed004_light_helps_predator_ga(data: Data, figure: Path) -> Measurement:
+    return compare_scores(data, "hunt-v0", "ga-seed004-light", "ga-seed004", figure,
+                          "best evaluation capture rate")
+
+
+def seed004_modular_worse(data: Data, figure: Path) -> Measurement:
+    return compare_scores(data, "hunt-v0", "ga-seed004-light", "ga-seed004-modular", figure,
+                          "best evaluation capture rate")
+
+
+def _master_regressions(master: list[float]) -> float:
+    """How much a champion's master fitness falls below its predecessor's, per generation."""
+    m = np.asarray(master, float)
+    return float(np.mean(np.maximum(0.0, m[:-1] - m[1:]))) if len(m) > 1 else 0.0
+
+
+def seed004_depth_steadier(data: Data, figure: Path) -> Measurement:
+    import json
+
+    folder = data.root / "coevolution-seed004"
+    summaries = sorted(folder.glob("seed*/summary.json")) if folder.is_dir() else []
+    if not summaries:
+        return _not_run("no co-evolution summaries in results/published/coevolution-seed004/")
+    by_depth: dict[int, list[dict]] = {}
+    for path in summaries:
+        for result in json.loads(path.read_text())["results"]:
+            by_depth.setdefault(result["depth"], []).append(result)
+    if not {1, 10} <= set(by_depth):
+        return _not_run("the co-evolution summaries lack depth 1 or depth 10")
+    falls = {d: [_master_regressions(r["master_predator"]) + _master_regressions(r["master_prey"]) for r in rs]
+             for d, rs in by_depth.items()}
+    diff, low, high = difference_ci(falls[1], falls[10])
+    verdict = directional_verdict(low, high)
+    detail = ["Steadiness = the mean fall of a champion's master fitness below its predecessor's, per "
+              "generation, predator plus prey (0: master fitness never falls)."]
+    flat = all(len(set(r["master_predator"])) == 1 and len(set(r["master_prey"])) == 1
+               for rs in by_depth.values() for r in rs)
+    if flat:
+        verdict = INCONCLUSIVE
+        detail.append("Why not decided: every master-fitness curve is flat (no champion ever caught an opposing "
+                      "champion in the CIAO games), so there is nothing to be steady or unsteady about; the "
+                      "reduced run only shows seed 004's initial bootstrapping phase.")
+    settings = json.loads(summaries[0].read_text())["settings"]
+    detail.append(f"Per run: population {settings['pop']}, {settings['generations']} generations, "
+                  f"{settings['epochs']} epochs a pairing (seed 004: 100, 500, 4).")
+    fig = _figure(9.0, 3.4)
+    for axes, depth in zip(fig.subplots(1, 2), (1, 10)):
+        for i, result in enumerate(by_depth[depth]):
+            axes.plot(result["master_predator"], color="C0", alpha=0.7, label="predator" if i == 0 else None)
+            axes.plot(result["master_prey"], color="C1", alpha=0.7, label="prey" if i == 0 else None)
+        axes.set_title(f"hall-of-fame depth {depth}", fontsize="medium")
+        axes.set_xlabel("generation")
+        axes.set_ylabel("master fitness")
+        axes.set_ylim(-0.05, 1.05)
+        axes.legend(fontsize="small")
+    save_figure(fig, figure)
+    ours = (f"mean fall of master fitness per generation: depth 1 {_mean_ci(falls[1], 3)}, "
+            f"depth 10 {_mean_ci(falls[10], 3)}")
+    return Measurement(ours, f"{len(falls[1])} + {len(falls[10])}",
+                       f"depth 1 − depth 10: {_fmt(diff, 3)} {_interval(low, high, 3)}", verdict, tuple(detail), figure)
+
+
+def seed002_bbr_vs_ga(data: Data, figure: Path) -> Measurement:
+    folder = "rover-route-v0"
+    bbr, ga = data.grid(folder, "bbr"), data.grid(folder, "ga-seed002")
+    if not bbr or not ga:
+        return _not_run(f"no runs of {'bbr' if not bbr else 'ga-seed002'} in results/published/{folder}/")
+    a, b = [float(r["solved"]) for r in bbr], [float(r["solved"]) for r in ga]
+    diff, low, high = difference_ci(a, b)
+    verdict = directional_verdict(low, high)
+    if verdict == HELD and min(a) < 1:
+        verdict = INCONCLUSIVE  # the claim is that the BBR always completes both routes
+    best = [best_evaluation(r) for r in ga]
+    ours = (f"runs whose controller took the beacon's route in 10 of 10 evaluation episodes (5 lit, 5 unlit): "
+            f"bbr {int(sum(a))}/{len(a)}, ga-seed002 {int(sum(b))}/{len(b)} (its best evaluation score "
+            f"{_mean_ci(best)})")
+    detail = [f"Budget {ga[0]['budget']:,} agent-steps per run (the task's default: 15,000,000, seed 002's "
+              "80 genomes x 100 generations)."]
+    _strip_plot({"bbr": [best_evaluation(r) for r in bbr], "ga-seed002": best}, "best evaluation score", folder,
+                figure, hline=1.0)
+    return Measurement(ours, f"{len(a)} + {len(b)}", f"success bbr − ga: {_fmt(diff)} {_interval(low, high)}",
+                       verdict, tuple(detail), figure)
+
+
+def seed001_mutation(data: Data, figure: Path) -> Measurement:
+    return compare_scores(data, "phototaxis-v0", "ga-seed001-trnn", "ga-seed001-trnn-total", figure,
+                          "best evaluation reach rate", equivalent=True)
+
+
+def seed001_presel(data: Data, figure: Path) -> Measurement:
+    return compare_scores(data, "phototaxis-v0", "ga-seed001-trnn", "ga-seed001-trnn-random", figure,
+                          "best evaluation reach rate")
+
+
+def generalisation(data: Data, figure: Path) -> Measurement:
+    records = data.records("generalisation-v0")
+    trained = {train: sorted((r for r in records if r["train"] == train), key=lambda r: r["seed"])
+               for train in ("circuit", "random")}
+    if not trained["circuit"] or not trained["random"]:
+        return _not_run("no records in results/published/generalisation-v0/")
+
+    def score(record, test):
+        return float(np.mean(record["test"][test]["lap_fraction"]))
+
+    own = [score(r, "circuit") for r in trained["circuit"]]
+    unseen = [score(r, "random-heldout") for r in trained["circuit"]]
+    split = [score(r, "random-heldout") for r in trained["random"]]
+    diff, low, high = difference_ci(own, unseen, paired=True)
+    gain, gain_low, gain_high = difference_ci(split, unseen)
+    # held: circuit-trained drivers lose on unseen tracks AND drivers trained on many tracks do
+    # better there; a driver that has not learned its own track cannot show either
+    drop, helps = directional_verdict(low, high), directional_verdict(gain_low, gain_high)
+    verdict = HELD if drop == helps == HELD else NOT_HELD if NOT_HELD in (drop, helps) else INCONCLUSIVE
+    bbr = [r for r in records if r["train"] == "bbr"]
+    detail = [
+        f"Drivers evolved with seed 003's GA ({trained['circuit'][0]['generations']} generations of 10 cars) on "
+        "`circuit`, or on random tracks of a training split (reset seeds 0-49); each best driver then "
+        f"drives alone on {len(trained['circuit'][0]['test']['random-heldout']['lap_fraction'])} held-out random "
+        "tracks (reset seeds from 10,000). Score: the share of one lap driven before a crash or a stall.",
+        f"Drivers trained on random tracks, on held-out random tracks: {_mean_ci(split)}; minus the "
+        f"circuit-trained drivers there: {_fmt(gain)} {_interval(gain_low, gain_high)}. The verdict needs both: "
+        "circuit-trained drivers lose on unseen tracks, and training on many tracks helps there.",
+    ]
+    if float(np.mean(own)) < 0.5:
+        verdict = INCONCLUSIVE
+        detail.append(f"Why not decided: the circuit-trained drivers cover only {np.mean(own):.2f} of a lap of "
+                      "their own track at this budget, so a drop on unseen tracks cannot be told from not "
+                      "having learned to drive.")
+    if bbr:
+        detail.append(f"The BBR driver (no training): circuit {score(bbr[0], 'circuit'):.2f}, held-out random tracks "
+                      f"{score(bbr[0], 'random-heldout'):.2f}.")
+    _strip_plot({"circuit-trained\non circuit": own, "circuit-trained\non held-out": unseen,
+                 "random-trained\non held-out": split}, "share of a lap driven", "generalisation", figure)
+    ours = (f"circuit-trained drivers: {_mean_ci(own)} of a lap on `circuit`, {_mean_ci(unseen)} on held-out "
+            f"random tracks")
+    return Measurement(ours, f"{len(own)} drivers (paired)",
+                       f"circuit − held-out: {_fmt(diff)} {_interval(low, high)}", verdict, tuple(detail), figure)
+
+
+# How each published folder was made, and why at that scale (a 2-core laptop, one session).
+SCALE: dict[str, tuple[str, str]] = {
+    "phototaxis-v0": (
+        "robo-arena bench --tasks phototaxis-v0 --methods bbr ga-seed001-trnn ga-seed001-pnn ppo --seeds 10 "
+        "--budget 300000 --executor process --workers 2 --out results/published/phototaxis-v0; the same with "
+        "--methods ga-seed001-trnn-random ga-seed001-trnn-total --seeds 5",
+        "10 seeds as seed 001 ran (5 for the two extra TRNN cells); 300,000 agent-steps, a quarter of the "
+        "task's default (about 50 of seed 001's 200 generations), 2-4 minutes a GA run",
+    ),
+    "rover-route-v0": (
+        "robo-arena bench --tasks rover-route-v0 --methods bbr ga-seed002 --seeds 10 --budget 300000 "
+        "--executor process --workers 2 --out results/published/rover-route-v0",
+        "300,000 agent-steps (2 % of the default 15,000,000: about 2 of seed 002's 100 generations), "
+        "3-4 minutes a GA run",
+    ),
+    "hunt-v0": (
+        "robo-arena bench --tasks hunt-v0 --methods ga-seed004 ga-seed004-light ga-seed004-modular --seeds 3 "
+        "--budget 120000 --executor process --workers 2 --out results/published/hunt-v0; bbr "
+        "coevolution-seed004 ppo likewise",
+        "3 seeds of 120,000 agent-steps (300 training epochs, 3 % of the default 4,000,000; seed 004 ran 4 "
+        "runs of 500 generations): every 20 training epochs the monitor plays 40 evaluation epochs, so a run "
+        "plays three times its budget, 3-5 minutes",
+    ),
+    "evade-v0": (
+        "robo-arena bench --tasks evade-v0 --methods bbr ga-seed004 ppo --seeds 3 --budget 120000 "
+        "--executor process --workers 2 --out results/published/evade-v0",
+        "as hunt-v0",
+    ),
+    "race-cars-per-race-v0": (
+        "robo-arena bench --tasks race-cars-per-race-v0 --methods rankga-seed000-k1 rankga-seed000-k2 "
+        "rankga-seed000-k4 rankga-seed000 rankga-seed000-k16 --seeds 5 --budget 1000000 --executor process "
+        "--workers 2 --out results/published/race-cars-per-race-v0; bbr with --seeds 10",
+        "5 seeds of 1,000,000 agent-steps per k (10 % of the default 10,000,000; seed 000 ran 10 per k; run "
+        "as 3 seeds, then extended to 5): 1-4 minutes a run",
+    ),
+    "race-clean-laps-v0": (
+        "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 ga-seed003-c5 --seeds 5 "
+        "--budget 1000000 --executor process --workers 2 --out results/published/race-clean-laps-v0; ppo "
+        "and bbr with --seeds 10",
+        "one clean lap instead of 100, and 1,000,000 agent-steps instead of 20,000,000 (a GA run at that "
+        "budget takes 2-4 minutes, a PPO run 3); 5 seeds for each GA, 10 for PPO and the BBR",
+    ),
+    "race-clean-laps-v0-target10": (
+        "robo-arena bench --tasks race-clean-laps-v0 --target 10 --methods ppo --seeds 2 --budget 2000000 "
+        "--out results/published/race-clean-laps-v0-target10",
+        "a longer PPO run: 10 clean laps within 2,000,000 agent-steps, 2 seeds (no finding rests on it)",
+    ),
+    "predator-prey-arena-v0": (
+        "python -m baselines.studies.predator_prey_arena --seeds 10 --epochs 20 "
+        "--out results/published/predator-prey-arena-v0",
+        "10 runs of 20 epochs per condition (a second each); fixed behaviours need no training",
+    ),
+    "coevolution-seed004": (
+        "python benchmarks/coevolve_predator_prey.py --seed N --workers 2 "
+        "--out results/published/coevolution-seed004/seedN",
+        "the benchmark's reduced settings (population 10, 12 generations, 2 epochs a pairing; seed 004: 100, "
+        "500, 4), 8 minutes a seed for both depths",
+    ),
+    "generalisation-v0": (
+        "python -m baselines.studies.generalisation --seeds 5 --generations 100 --n-test 20 "
+        "--out results/published/generalisation-v0",
+        "5 seeds per condition of 100 generations of 10 cars (1,000 cars; seed 003's GA needed about 3,000 "
+        "for 100 laps of its track), 1-5 minutes a run",
+    ),
+}
+
+FINDINGS: tuple[Finding, ...] = (
+    Finding("seed003-ga-vs-ppo", "seed 003", "GA needs fewer crashed cars than PPO, with a larger spread",
+            "GA 3005 cars (10 runs, 819-6559), PPO 3763 (2934-7054), on their track, 100 clean laps",
+            ("race-clean-laps-v0",),
+            seed003_ga_vs_ppo),
+    Finding("seed003-cars-per-generation", "seed 003", "10 cars a generation beat 5",
+            "GA 3005 cars with 10 cars a generation, 10,851 with 5", ("race-clean-laps-v0",),
+            seed003_cars_per_generation),
+    Finding("seed000-cars-per-race", "seed 000", "finishing collapses as cars per race rise from 1 to 16",
+            "Table 4: with 1, 2, 4 cars per race the best car finished (8, 10, 4 solutions); with 8 and 16 "
+            "none did (1.465 km and 1.612 km left)", ("race-cars-per-race-v0",),
+            seed000_cars_per_race),
+    Finding("seed004-obstacles-favour-prey", "seed 004", "the obstacle arena favours the prey",
+            "Fig. 12: \"the environment is totally favourable for the prey\"", ("predator-prey-arena-v0",),
+            seed004_obstacles_favour_prey),
+    Finding("seed004-light-bbr", "seed 004", "ambient-light sensors help the predator (fixed behaviour)",
+            "Fig. 11: \"the predator that used the ambient light sensor gathers more fitness\"",
+            ("predator-prey-arena-v0",),
+            seed004_light_helps_predator_bbr),
+    Finding("seed004-light-evolved", "seed 004", "ambient-light sensors help the predator (evolved)",
+            "Fig. 11 (setup B vs A): \"the predator that used the ambient light sensor gathers more fitness\"",
+            ("hunt-v0",),
+            seed004_light_helps_predator_ga),
+    Finding("seed004-depth", "seed 004", "a depth-10 hall of fame is steadier than depth 1",
+            "after Nolfi & Floreano (1998): fitness against more ancestral opponents \"provides more stable "
+            "behaviors\"", ("coevolution-seed004",),
+            seed004_depth_steadier),
+    Finding("seed004-modular", "seed 004", "the modular network does worse",
+            "Figs 11 and 13 (setup C vs B, both with light sensors): \"the modular architecture didn't cope well\"",
+            ("hunt-v0",),
+            seed004_modular_worse),
+    Finding("seed002-bbr-vs-ga", "seed 002", "BBR completes both routes, the GA is less reliable",
+            "the BBR's \"work objectives were successfully achieved, with the preset endpoint reached within 5 "
+            "minutes\"; the evolved robot, \"after initially failing to overcome an obstacle, ... becomes stuck "
+            "against it\" (Fig. 10)", ("rover-route-v0",), seed002_bbr_vs_ga),
+    Finding("seed001-mutation", "seed 001", "controlled (PARTIAL) and uncontrolled (TOTAL) mutation differ little",
+            "Fig. 4 (PNN with total and controlled mutation); §3 also says controlled mutation and/or "
+            "pre-selected signs \"evolved better than others\"", ("phototaxis-v0",),
+            seed001_mutation),
+    Finding("seed001-presel", "seed 001", "pre-selected signs (PRESEL) help",
+            "Fig. 3: TRNN_PRESEL_MUTPAR best, TRNN_RND_MUTPAR worst of the controllers studied", ("phototaxis-v0",),
+            seed001_presel),
+    Finding("generalisation", "SPEC §1", "a driver that knows only one track does not generalise",
+            "not measurable in the single-track papers", ("generalisation-v0",),
+            generalisation),
+)

@@ -1,0 +1,150 @@
+"""docs/results.md: rebuilt exactly from the committed results, verdicts from the data."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robo_arena.bench import findings
+from robo_arena.bench.findings import (
+    HELD,
+    INCONCLUSIVE,
+    NOT_HELD,
+    NOT_RUN,
+    Data,
+    compare_costs,
+    compare_scores,
+    difference_ci,
+    directional_verdict,
+    equivalence_verdict,
+)
+from robo_arena.bench.grid import _append
+from robo_arena.bench.results_page import headline_table, readme_headline, render_results_page
+from robo_arena.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_committed_results_page_is_rebuilt_byte_for_byte(tmp_path):
+    committed = (ROOT / "docs" / "results.md").read_text()
+    assert render_results_page(ROOT / "results", tmp_path / "results.md") == committed
+    for line in committed.splitlines():  # every figure it shows was written (and is committed)
+        if line.startswith("![") and "results_figures/" in line:
+            name = line.split("(", 1)[1].rstrip(")")
+            assert (tmp_path / name).is_file() and (ROOT / "docs" / name).is_file(), name
+
+
+def test_every_finding_has_a_row_with_n_and_a_ci_or_a_reason():
+    page = (ROOT / "docs" / "results.md").read_text()
+    rows = [line for line in page.splitlines() if line.startswith("| seed") or line.startswith("| SPEC")]
+    assert len(rows) == len(findings.FINDINGS)
+    for finding, row in zip(findings.FINDINGS, rows):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert finding.id in cells[1]
+        verdict = cells[-1].strip("*")
+        assert verdict in (HELD, NOT_HELD, INCONCLUSIVE, NOT_RUN)
+        if verdict == NOT_RUN:
+            assert cells[2].startswith("not run here: ")  # with the reason
+        else:
+            assert int(cells[3].split()[0]) > 0 and "[" in cells[4]  # n and an interval
+
+
+def test_readme_headline_table_is_the_generated_one():
+    readme = (ROOT / "README.md").read_text()
+    assert readme_headline(readme) == headline_table(ROOT / "results")
+
+
+def test_difference_interval_and_verdicts():
+    rng = np.random.default_rng(0)
+    low_cost, high_cost = rng.normal(10, 1, 10), rng.normal(20, 1, 10)
+    diff, low, high = difference_ci(high_cost, low_cost)
+    assert 9 < diff < 11 and low < diff < high and low > 0
+    assert directional_verdict(low, high) == HELD
+    assert directional_verdict(-high, -low) == NOT_HELD
+    assert directional_verdict(-1.0, 1.0) == INCONCLUSIVE
+    assert equivalence_verdict(-0.1, 0.15) == HELD
+    assert equivalence_verdict(0.3, 0.5) == NOT_HELD
+    assert equivalence_verdict(-0.1, 0.5) == INCONCLUSIVE
+    assert difference_ci([1, 1, 1], [0, 0, 0]) == (1.0, 1.0, 1.0)  # no spread: a point
+    paired = difference_ci([1.0, 2.0, 3.0], [0.5, 1.5, 2.5], paired=True)
+    assert paired == (0.5, 0.5, 0.5)
+
+
+def _grid(tmp_path, method, costs, solved, scores=None, budget=1000):
+    folder = tmp_path / "published" / "toy-v0"
+    folder.mkdir(parents=True, exist_ok=True)
+    for seed, (cost, ok) in enumerate(zip(costs, solved)):
+        score = 0.0 if scores is None else scores[seed]
+        _append(folder / "results.jsonl", {
+            "task": "toy-v0", "method": method, "seed": seed, "cost": cost, "solved": ok, "budget": budget,
+            "target": 1.0, "cost_name": "episodes", "env_steps": 1, "agent_steps": 1, "wall_time": 0.0,
+            "evaluations": [[1, 1, 1, score]], "curve": [[1, 1, 0.0]],
+        })
+    return Data(tmp_path)
+
+
+def test_cost_claim_needs_the_cheaper_method_to_have_reached_the_target(tmp_path):
+    data = _grid(tmp_path, "a", [10, 12, 11, 9, 10], [True] * 5)
+    _grid(tmp_path, "b", [50, 55, 60, 52, 58], [True] * 5)
+    assert compare_costs(data, "toy-v0", "a", "b", tmp_path / "f.png", "cost").verdict == HELD
+    assert compare_costs(data, "toy-v0", "b", "a", tmp_path / "f.png", "cost").verdict == NOT_HELD
+    # cheap only because it stopped short, on a smaller budget: its costs are lower bounds
+    _grid(tmp_path, "c", [10, 12, 11, 9, 10], [False] * 5, budget=100)
+    m = compare_costs(data, "toy-v0", "c", "b", tmp_path / "f.png", "cost")
+    assert m.verdict == INCONCLUSIVE and any("never reached the target" in line for line in m.detail)
+    # on the same budget, never getting there while the other always did refutes "cheaper"
+    _grid(tmp_path, "e", [10, 12, 11, 9, 10], [False] * 5)
+    m = compare_costs(data, "toy-v0", "e", "b", tmp_path / "f.png", "cost")
+    assert m.verdict == NOT_HELD and any("the verdict rests on this" in line for line in m.detail)
+    # a method that never got there, charged more than one that did: the claim for it is refuted
+    _grid(tmp_path, "d", [100, 120, 110, 90, 100], [False] * 5)
+    assert compare_costs(data, "toy-v0", "d", "a", tmp_path / "f.png", "cost").verdict == NOT_HELD
+    # ... but it cannot be shown to cost more than another that never got there either
+    assert compare_costs(data, "toy-v0", "e", "d", tmp_path / "f.png", "cost").verdict == INCONCLUSIVE
+    assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_score_claims_and_missing_data(tmp_path):
+    data = _grid(tmp_path, "a", [1] * 4, [False] * 4, scores=[0.5, 0.6, 0.55, 0.5])
+    _grid(tmp_path, "b", [1] * 4, [False] * 4, scores=[0.5, 0.55, 0.6, 0.5])
+    same = compare_scores(data, "toy-v0", "a", "b", tmp_path / "g.png", "score", equivalent=True)
+    assert same.verdict == HELD
+    assert compare_scores(data, "toy-v0", "a", "b", tmp_path / "g.png", "score").verdict == INCONCLUSIVE
+    missing = compare_scores(data, "toy-v0", "a", "nobody", tmp_path / "g.png", "score")
+    assert missing.verdict == NOT_RUN and "nobody" in missing.ours
+
+
+def test_report_command_on_a_directory_of_grids_writes_the_page(tmp_path, capsys):
+    _grid(tmp_path, "a", [10, 12], [True, True])
+    page = tmp_path / "site" / "results.md"
+    assert main(["report", str(tmp_path), "--page", str(page)]) == 0
+    text = page.read_text()
+    assert "| `toy-v0` | a | 2 | 100% |" in text
+    assert (tmp_path / "published" / "toy-v0" / "report.md").exists()
+    empty = tmp_path / "nothing"
+    empty.mkdir()
+    assert main(["report", str(empty)]) == 2
+    assert "no results.jsonl" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad", [0, -1])
+def test_predator_prey_study_rejects_bad_sizes(tmp_path, bad):
+    from baselines.studies.predator_prey_arena import run_study
+
+    with pytest.raises(ValueError, match="seeds"):
+        run_study(tmp_path, seeds=bad, epochs=2)
+
+
+def test_predator_prey_study_records_resume_and_repeat(tmp_path):
+    from baselines.studies.predator_prey_arena import CONDITIONS, run_study
+
+    first = run_study(tmp_path / "a", seeds=1, epochs=2)
+    assert len(first) == len(CONDITIONS)
+    assert len(run_study(tmp_path / "a", seeds=1, epochs=2)) == len(CONDITIONS)  # nothing replayed
+    again = run_study(tmp_path / "b", seeds=1, epochs=2)
+
+    def strip(records):
+        return [{k: v for k, v in r.items() if k != "wall_time"} for r in records]
+
+    assert strip(first) == strip(again)
+    assert all(0.0 <= r["capture_rate"] <= 1.0 for r in first)

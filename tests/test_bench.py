@@ -138,6 +138,17 @@ def test_a_killed_grid_resumes_without_redoing_finished_runs(tmp_path):
     assert strip_time(table) == strip_time(whole)
 
 
+def test_a_line_torn_by_a_kill_costs_only_its_own_run(tmp_path):
+    """A record cut short mid-write is skipped and redone; the next record is not glued onto it."""
+    specs = [RunSpec("race-clean-laps-v0", "bbr", seed, **QUICK) for seed in (0, 1)]
+    run_grid(specs[:1], tmp_path, progress=False)
+    path = tmp_path / "results.jsonl"
+    path.write_text(path.read_text() + '{"task": "race-clean-laps-v0[target=1]", "method": "bbr", "se')
+    results = run_grid(specs, tmp_path, progress=False)
+    assert sorted(r["seed"] for r in results) == [0, 1]
+    assert len(path.read_text().splitlines()) == 3  # seed 0, the torn line, seed 1 on its own line
+
+
 def test_a_tunable_argument_overrides_the_task_default():
     env = get_task("race-clean-laps-v0").make_env(sensors="torcs", n_cars=2)
     assert env.observation_space("car_0").shape == (60,) and env.config.crash == "destroy"

@@ -18,7 +18,7 @@ from robo_arena.bench.findings import (
     directional_verdict,
     equivalence_verdict,
 )
-from robo_arena.bench.grid import _append
+from robo_arena.bench.grid import append_result
 from robo_arena.bench.results_page import headline_table, readme_headline, render_results_page
 from robo_arena.cli import main
 
@@ -75,7 +75,7 @@ def _grid(tmp_path, method, costs, solved, scores=None, budget=1000):
     folder.mkdir(parents=True, exist_ok=True)
     for seed, (cost, ok) in enumerate(zip(costs, solved)):
         score = 0.0 if scores is None else scores[seed]
-        _append(folder / "results.jsonl", {
+        append_result(folder / "results.jsonl", {
             "task": "toy-v0", "method": method, "seed": seed, "cost": cost, "solved": ok, "budget": budget,
             "target": 1.0, "cost_name": "episodes", "env_steps": 1, "agent_steps": 1, "wall_time": 0.0,
             "evaluations": [[1, 1, 1, score]], "curve": [[1, 1, 0.0]],

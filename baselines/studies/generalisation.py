@@ -56,7 +56,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -322,20 +321,6 @@ def _run_cell(cell: tuple) -> dict:
     return run_one(train, seed, generations, n_test)
 
 
-def _end_torn_line(path: Path) -> None:
-    """Close a line cut short by a kill, so the next record starts on a line of its own (the
-    torn line stays and is ignored by ``load_results``)."""
-    if path.exists() and path.stat().st_size:
-        with open(path, "rb") as handle:
-            handle.seek(-1, 2)
-            torn = handle.read(1) != b"\n"
-        if torn:
-            with open(path, "a", encoding="utf-8") as handle:
-                handle.write("\n")
-                handle.flush()
-                os.fsync(handle.fileno())
-
-
 def run_study(
     out: str | Path,
     seeds: int | Sequence[int],
@@ -351,7 +336,7 @@ def run_study(
 
     Records already in the file must have the same ``generations`` and ``n_test``: mixing
     protocols in one file raises ``ValueError`` (use another ``out``)."""
-    from robo_arena.bench.grid import RESULTS_FILE, _append, load_results
+    from robo_arena.bench.grid import RESULTS_FILE, append_result, load_results
 
     seeds = _check_seeds(seeds)
     generations = _check_int("generations", generations, 1)
@@ -365,7 +350,6 @@ def run_study(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / RESULTS_FILE
-    _end_torn_line(path)
     existing = {(r.get("train"), r.get("seed")): r for r in load_results(out) if r.get("study") == STUDY}
     for train, seed, gens, _ in cells:
         record = existing.get((train, seed))
@@ -387,7 +371,7 @@ def run_study(
     try:
         for cell in todo:
             record = _run_cell(cell)
-            _append(path, record)
+            append_result(path, record)
             if bar is not None:
                 held_out = np.mean(record["test"]["random-heldout"]["lap_fraction"])
                 bar.set_postfix_str(f"{record['train']} seed {record['seed']}: held-out lap {held_out:.2f}")

@@ -24,7 +24,7 @@ import argparse
 import time
 from pathlib import Path
 
-from robo_arena.bench.grid import RESULTS_FILE, _append, load_results
+from robo_arena.bench.grid import RESULTS_FILE, append_result, load_results
 
 STUDY = "predator-prey-arena-v0"
 FIRST_SEED = 50_000  # apart from hunt-v0's evaluation epochs (10000-10039)
@@ -70,7 +70,7 @@ def run_study(out, seeds: int = 10, epochs: int = 20) -> list[dict]:
     for condition in CONDITIONS:
         for seed in range(seeds):
             if (condition["arena"], condition["predator_light"], seed, epochs) not in done:
-                _append(out / RESULTS_FILE, play_condition(condition["arena"], condition["predator_light"], seed, epochs))
+                append_result(out / RESULTS_FILE, play_condition(condition["arena"], condition["predator_light"], seed, epochs))
     return load_results(out)
 
 

@@ -103,9 +103,16 @@ def load_results(results_dir: str | os.PathLike) -> list[dict]:
     return results
 
 
-def _append(path: Path, result: dict) -> None:
-    with open(path, "a", encoding="utf-8") as handle:
-        handle.write(json.dumps(result, sort_keys=True) + "\n")
+def append_result(path: Path, result: dict) -> None:
+    """Append ``result`` as one JSON line, flushed and fsynced. A last line torn by a kill is
+    closed first, so the new record starts a line of its own (the torn line stays, and
+    :func:`load_results` skips it)."""
+    with open(path, "a+b") as handle:  # appends go to the end whatever the read position
+        if handle.tell():
+            handle.seek(-1, os.SEEK_END)
+            if handle.read(1) != b"\n":
+                handle.write(b"\n")
+        handle.write((json.dumps(result, sort_keys=True) + "\n").encode("utf-8"))
         handle.flush()
         os.fsync(handle.fileno())
 
@@ -190,7 +197,7 @@ def run_grid(
         bar = tqdm(total=len(todo), desc="grid", unit="run")
     try:
         for result in _completed(pool, run_one, todo):
-            _append(path, result)
+            append_result(path, result)
             if bar is not None:
                 bar.set_postfix_str(f"{result['method']} seed {result['seed']}: cost {result['cost']}")
                 bar.update(1)

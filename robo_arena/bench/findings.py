@@ -287,7 +287,6 @@ def seed000_cars_per_race(data: Data, figure: Path) -> Measurement:
             f"{np.median([r['race']['best_damage'] for r in rs]):,.0f} | "
             f"{f'{np.median(to_finish):,.0f}' if to_finish else '—'} |"
         )
-    detail.append("")
     detail.append(f"Budget {runs[1][0]['budget']:,} agent-steps per run (the task's default is 10,000,000). "
                   f"Spearman's rank correlation of cars per race with the best car's distance left: "
                   f"rho = {rho:.2f} (p = {p_value:.3f}).")
@@ -373,9 +372,10 @@ def seed004_depth_steadier(data: Data, figure: Path) -> Measurement:
     summaries = sorted(folder.glob("seed*/summary.json")) if folder.is_dir() else []
     if not summaries:
         return _not_run("no co-evolution summaries in results/published/coevolution-seed004/")
+    summaries = [json.loads(path.read_text()) for path in summaries]
     by_depth: dict[int, list[dict]] = {}
-    for path in summaries:
-        for result in json.loads(path.read_text())["results"]:
+    for summary in summaries:
+        for result in summary["results"]:
             by_depth.setdefault(result["depth"], []).append(result)
     if not {1, 10} <= set(by_depth):
         return _not_run("the co-evolution summaries lack depth 1 or depth 10")
@@ -392,7 +392,7 @@ def seed004_depth_steadier(data: Data, figure: Path) -> Measurement:
         detail.append("Why not decided: every master-fitness curve is flat (no champion ever caught an opposing "
                       "champion in the CIAO games), so there is nothing to be steady or unsteady about; the "
                       "reduced run only shows seed 004's initial bootstrapping phase.")
-    settings = json.loads(summaries[0].read_text())["settings"]
+    settings = summaries[0]["settings"]
     detail.append(f"Per run: population {settings['pop']}, {settings['generations']} generations, "
                   f"{settings['epochs']} epochs a pairing (seed 004: 100, 500, 4).")
     fig = _figure(9.0, 3.4)

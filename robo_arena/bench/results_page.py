@@ -42,15 +42,14 @@ def headline_table(root) -> str:
     ]
     for folder in grid_folders(root):
         results = load_results(folder)
-        budgets = {}
+        budgets, cost_names = {}, {r["task"]: r["cost_name"].replace("_", " ") for r in results}
         for r in results:
             budgets.setdefault((r["task"], r["method"]), set()).add(r["budget"])
         for s in summarise(results):
-            cost = results[0]["cost_name"] if results else "cost"
             budget = ", ".join(f"{b:,}" for b in sorted(budgets[(s.task, s.method)]))
             lines.append(
                 f"| `{s.task}` | {s.method} | {s.runs} | {s.success_rate:.0%} | "
-                f"{s.mean:,.0f} [{s.ci_low:,.0f}, {s.ci_high:,.0f}] {cost.replace('_', ' ')} | {budget} |"
+                f"{s.mean:,.0f} [{s.ci_low:,.0f}, {s.ci_high:,.0f}] {cost_names[s.task]} | {budget} |"
             )
     return "\n".join(lines)
 
@@ -67,12 +66,10 @@ def _section(finding: Finding, m: Measurement, page_dir: Path) -> list[str]:
     lines = [f"### {finding.paper}: {finding.claim} {{#{finding.id}}}", "",
              f"*Paper:* {finding.reference}.", "", f"*Ours:* {m.ours}.", "",
              f"*n:* {m.n}; *95% CI:* {m.ci}; *verdict:* **{m.verdict}**.", ""]
-    for line in m.detail:
+    for line, following in zip(m.detail, (*m.detail[1:], "")):
         lines.append(line)
-        if not line.startswith("|"):
+        if not (line.startswith("|") and following.startswith("|")):  # a table's rows stay together
             lines.append("")
-    if m.detail and m.detail[-1].startswith("|"):
-        lines.append("")
     if m.figure is not None:
         lines += [f"![{finding.id}]({Path(os.path.relpath(m.figure, page_dir)).as_posix()})", ""]
     sources = ", ".join(f"`results/published/{s}/`" for s in finding.sources)

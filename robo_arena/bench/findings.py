@@ -316,21 +316,21 @@ def seed000_cars_per_race(data: Data, figure: Path) -> Measurement:
     return Measurement(ours, " + ".join(str(len(r)) for r in runs.values()), ci, verdict, tuple(detail), figure)
 
 
-def _study_rates(data: Data, arena: str, light: bool) -> list[float]:
-    records = data.records("predator-prey-arena-v0")
-    return [r["capture_rate"] for r in sorted(records, key=lambda r: r["seed"])
-            if r["arena"] == arena and r["predator_light"] == light]
-
-
 def _capture_comparison(data: Data, figure: Path, better: tuple, worse: tuple, names: tuple,
                         title: str) -> Measurement:
-    """Claim: the BBR predator catches more in condition ``better`` than in ``worse``."""
-    a, b = _study_rates(data, *better), _study_rates(data, *worse)
+    """Claim: the BBR predator catches more in condition ``better`` (arena, predator_light)
+    than in ``worse``."""
+    records = sorted(data.records("predator-prey-arena-v0"), key=lambda r: r["seed"])
+
+    def rates(arena: str, light: bool) -> list[float]:
+        return [r["capture_rate"] for r in records if r["arena"] == arena and r["predator_light"] == light]
+
+    a, b = rates(*better), rates(*worse)
     if not a or not b:
         return _not_run("no records in results/published/predator-prey-arena-v0/")
     diff, low, high = difference_ci(a, b)
     verdict = directional_verdict(low, high)
-    epochs = data.records("predator-prey-arena-v0")[0]["epochs"]
+    epochs = records[0]["epochs"]
     ours = f"BBR predator's capture rate vs the BBR prey: {names[0]} {_mean_ci(a)}, {names[1]} {_mean_ci(b)}"
     detail = [f"{len(a)} runs of {epochs} epochs per condition (switched starts; the same starts in every condition)."]
     _strip_plot({names[0]: a, names[1]: b}, "capture rate", title, figure)

@@ -4,7 +4,9 @@ Every race is run in an environment from the harness's monitor, so the harness c
 cars each generation destroys. A generation's genomes race ``k`` at a time, in the order the
 algorithm asks them (best-ranked first for RankGA, seed 000 §5); the task's ghost cars mean
 they do not collide. A race ends when every car has crashed or finished, or when no car has
-gained a metre in 5 s (a stuck race, seed 000's time limit).
+gained a metre in 5 s (a stuck race, seed 000's time limit). A car's distance is its race
+distance (``info["race_distance"]``, from the start line), so the grid's back rows do not
+score the metres they drive to reach the pole car's start.
 
 * ``ga-seed003``: seed 003's GA (10 cars a generation, the two longest survivors are the
   parents), lasers7 sensors, discrete actions, an 8-64-64-2 sigmoid network (their 2x64);
@@ -123,7 +125,9 @@ class NeuroEvolutionMethod:
                 if best - best_at_check < STALL_DISTANCE:
                     break
                 best_at_check, check = best, steps
-        distance = np.array([last[agent]["distance"] for agent in agents[: len(group)]])
+        # race distance, not distance covered: the grid's back rows would otherwise score
+        # up to 36 m more for reaching the same spot (see baselines.evaluation.race)
+        distance = np.array([last[agent]["race_distance"] for agent in agents[: len(group)]])
         dt = 1.0 / env.unwrapped.config.control_hz
         time = np.array([sum(last[agent]["lap_times"]) or steps * dt for agent in agents[: len(group)]])
         return distance, time

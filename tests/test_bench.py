@@ -241,8 +241,27 @@ def test_cars_per_race_records_table_4(tmp_path):
     assert not rankga["solved"] and rankga["cost"] == rankga["episodes"] > 1
     race = rankga["race"]
     assert race["finishers"] == 0 and race["best_time_s"] is None and race["cars"] >= 4 * (rankga["cost"] - 1)
-    assert 0 < race["best_distance_left_m"] < 1900
+    # measured from the start line: a car still on the grid has a lap and its grid gap to go
+    assert 0 < race["best_distance_left_m"] < 1900 + 30
     for result in (bbr, rankga):
         (tmp_path / "results.jsonl").open("a").write(json.dumps(result) + "\n")
     report = write_report(tmp_path).read_text()
     assert "| rankga-seed000-k4 | 1 | 0.0 | NA |" in report and "| bbr | 1 | 1.0 | 65." in report
+
+
+def test_harness_race_scores_race_distance_not_grid_slot():
+    """ga-seed003's races: copies of one straight-ahead, always-accelerating genome in grid rows
+    0-2 of the left column stop at one spot of the hairpin and get the same distance, not the
+    8 m per row more that the distance each car covered would give them."""
+    from baselines.controllers import FeedForward
+    from baselines.harness_methods import ga_seed003
+    from robo_arena import race_v0
+
+    method = ga_seed003()
+    network = FeedForward(8, (64, 64), 2)
+    genome = np.zeros(network.n_params)
+    genome[-2:] = [-5.0, 0.0]  # output biases: steer sigmoid(-5) <= 0.2 none, throttle 0.5 accelerate
+    env = race_v0.parallel_env(n_cars=6, sensors="lasers7", action_type="discrete", car_collisions=False)
+    distance, _ = method._race(env, network, np.tile(genome, (6, 1)), seed=0)
+    left_column = distance[[0, 2, 4]]
+    assert left_column.min() > 80.0 and np.ptp(left_column) < 2.0, distance

@@ -58,10 +58,40 @@ def test_zero_genome_known_fitness_everywhere():
         if not env.agents:
             break
         *_, infos = env.step({"car_0": np.array([0.0, 0.5, 0.5], np.float32)})
-    assert r1.fitness[0] == min(infos["car_0"]["distance"], env.sim.track.length)
+    assert r1.fitness[0] == min(infos["car_0"]["race_distance"], env.sim.track.length)
     assert r1.criteria[0, 1] == -4.0  # did not finish: the race's full 80 steps at 20 Hz
     fresh = subprocess.run([sys.executable, "-c", ZERO_SCRIPT], cwd=ROOT, capture_output=True, text=True, check=True)
     assert fresh.stdout.split() == [repr(float(r1.fitness[0])), repr(float(r1.criteria[0, 1])), str(r1.agent_steps)]
+
+
+def test_grid_slot_does_not_buy_fitness():
+    """Copies of one full-throttle, straight-ahead genome crash into the hairpin's wall. The
+    three in the left column of grid rows 0-2 (8 m apart; row 3 starts in the last bend) reach
+    the same spot: their fitness, the race distance, agrees to within one control step's
+    travel, although the distances they covered differ by the 16 m between the rows."""
+    from robo_arena.envs.race.simulation import GRID_FRONT_GAP, GRID_ROW_SPACING
+
+    ev = RaceEvaluator(k=8, sensors="lasers7", actions="continuous", hidden=(), car_collisions=False,
+                       max_steps=400, stall_steps=0)
+    w = np.zeros((9, 3))  # perceptron: 8 inputs + bias row -> steer, accelerator, brake
+    w[8] = [0.0, 10.0, -10.0]  # steer 2 sigmoid(0) - 1 = 0, accelerator ~1, brake ~0
+    genomes = np.tile(w.ravel(), (8, 1))
+    assert genomes.shape[1] == ev.n_params
+    result = ev.evaluate(genomes, 5)
+    left = result.fitness[[0, 2, 4]]
+    assert result.crashed[[0, 2, 4]].all() and left.min() > 80.0  # into the hairpin
+    assert np.ptp(left) < 2.0, left
+    env = race_v0.parallel_env(n_cars=8, sensors="lasers7", car_collisions=False, max_steps=400)
+    env.reset(seed=5)
+    final = {}
+    while env.agents:
+        *_, infos = env.step({a: np.array([0.0, 1.0, 0.0], np.float32) for a in env.agents})
+        final.update(infos)
+    covered = np.array([final[f"car_{i}"]["distance"] for i in (0, 2, 4)])
+    raced = np.array([final[f"car_{i}"]["race_distance"] for i in (0, 2, 4)])
+    assert covered[2] - covered[0] > 2 * GRID_ROW_SPACING - 2.0  # what a covered-distance fitness rewards
+    np.testing.assert_allclose(covered - raced, GRID_FRONT_GAP + GRID_ROW_SPACING * np.arange(3))
+    np.testing.assert_allclose(raced, left, atol=0.05)  # accelerator 1 here, sigmoid(10) there
 
 
 def test_groups_of_k_in_order():

@@ -79,5 +79,6 @@ def test_spaces_and_agents():
         assert obs.shape == (60,) and obs.dtype == np.float32
         assert env.observation_space(agent).contains(obs)
         assert set(infos[agent]) == {
-            "lap", "lap_times", "clean_laps", "distance", "damage", "crashed", "finished", "race_position"
+            "lap", "lap_times", "clean_laps", "distance", "race_distance", "damage", "crashed", "finished",
+            "race_position",
         }

@@ -14,8 +14,9 @@ Algorithms (``--algo``):
   gene reset with p = 0.05), FeedForward(8, (64, 64), 2) on lasers7 with discrete actions,
   ghost cars (no car-car collisions), pop 10 by default.
 
-Fitness is the distance covered (m, capped at ``--max-laps`` laps); RankGA ranks by
-(-distance left, -time) as in seed 000.
+Fitness is the race distance (m along the centreline from the start line, capped at
+``--max-laps`` laps; the same for every grid slot, see :mod:`baselines.evaluation.race`);
+RankGA ranks by (-distance left, -time) as in seed 000.
 """
 
 from __future__ import annotations
@@ -101,7 +102,7 @@ def write_curve(out: Path, result: RunResult, title: str) -> None:
     ax.plot(g, curve["mean"], label="mean", color="tab:blue")
     ax.plot(g, curve["worst"], label="worst", color="tab:red")
     ax.set_xlabel("generation")
-    ax.set_ylabel("fitness: distance covered (m)")
+    ax.set_ylabel("fitness: race distance (m from the start line)")
     ax.set_title(title, fontsize=9)
     ax.legend()
     ax.grid(alpha=0.3)

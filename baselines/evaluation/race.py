@@ -9,10 +9,14 @@ in groups of ``k`` in the order given (pass them best-ranked first, as every ask
 
 Fitness (maximised):
 
-* ``fitness`` (N,): metres covered along the centreline, capped at the race length
-  (``max_laps`` laps); the scalar the GA presets and the learning curve use.
+* ``fitness`` (N,): the car's race distance (metres along the centreline from the start
+  line, :meth:`~robo_arena.envs.race.simulation.RaceSimulation.race_distance`), capped at the
+  race length (``max_laps`` laps); the scalar the GA presets and the learning curve use. Not
+  the distance each car covered: on a grid start a car in the last row covers up to 28 m more
+  than the pole car before reaching the same spot, so that figure ranks grid slots, not
+  drivers (a genome's fitness changed by that much when it moved up the grid).
 * ``criteria`` (N, 2): seed 000's lexicographic ranking, (-distance left, -time), for
-  RankGA. ``time`` is the finishing time for a car that completed ``max_laps`` laps, else
+  RankGA; distance left is the race length minus the race distance. ``time`` is the finishing time for a car that completed ``max_laps`` laps, else
   the race's full duration (``max_steps`` / control_hz), so the second criterion only
   separates cars that finished.
 
@@ -55,7 +59,7 @@ ALLOWED_K = (1, 2, 4, 8, 16)
 class CarResult:
     """Per-car outcome of one race (arrays of shape (k,))."""
 
-    distance: np.ndarray  # m along the centreline, capped at the race length
+    distance: np.ndarray  # m along the centreline from the start line (race distance), capped at the race length
     time: np.ndarray  # s, finishing time, or the race duration for cars that did not finish
     laps: np.ndarray
     clean_laps: np.ndarray
@@ -264,7 +268,7 @@ class RaceEvaluator:
         duration = self.max_steps * sim.dt
         time = np.where(sim.finished, agent_steps * sim.dt, duration)  # s from the start signal
         return CarResult(
-            distance=np.minimum(sim.distance(), race_length), time=time, laps=sim.lap.copy(),
+            distance=np.minimum(sim.race_distance(), race_length), time=time, laps=sim.lap.copy(),
             clean_laps=sim.clean_laps.copy(), crashed=sim.crashed.copy(), finished=sim.finished.copy(),
             agent_steps=agent_steps.copy(), env_steps=int(sim.steps),
         )

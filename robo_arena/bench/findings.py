@@ -521,8 +521,9 @@ SCALE: dict[str, tuple[str, str]] = {
         "robo-arena bench --tasks race-cars-per-race-v0 --methods rankga-seed000-k1 rankga-seed000-k2 "
         "rankga-seed000-k4 rankga-seed000 rankga-seed000-k16 --seeds 5 --budget 1000000 --executor process "
         "--workers 2 --out results/published/race-cars-per-race-v0; bbr with --seeds 10",
-        "5 seeds of 1,000,000 agent-steps per k (10 % of the default 10,000,000; seed 000 ran 10 per k; run "
-        "as 3 seeds, then extended to 5): 1-4 minutes a run",
+        "5 seeds of 1,000,000 agent-steps per k (10 % of the default 10,000,000; seed 000 ran 10 per k; k = 2 "
+        "to 16 run again on 2026-12-15 after the race-distance fitness fix, k = 1 is unaffected by it): 1-4 "
+        "minutes a run",
     ),
     "race-clean-laps-v0": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 ga-seed003-c5 --seeds 5 "

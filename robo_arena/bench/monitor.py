@@ -122,7 +122,9 @@ class RaceOutcomes:
         self.cars += 1
         self.finishers += bool(info.get("finished"))
         time_s = sum(info["lap_times"]) if info.get("finished") else elapsed
-        entry = (max(0.0, race_length - float(info["distance"])), float(time_s), float(info["damage"]))
+        # from the start line (race_distance), so a car from the grid's back rows is not
+        # credited with the metres it drove to reach the line
+        entry = (max(0.0, race_length - float(info["race_distance"])), float(time_s), float(info["damage"]))
         if self.best is None or entry[:2] < self.best[:2]:
             self.best = entry
 

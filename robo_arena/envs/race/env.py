@@ -88,7 +88,10 @@ class RaceEnv(SimulationEnv):
     ## Info
     ``info[agent]``: ``lap``, ``lap_times`` (s), ``clean_laps`` (laps completed since the last
     contact), ``distance`` (m along the centreline since the start), ``damage``, ``crashed``,
-    ``finished``, ``race_position`` (1 = leader by distance).
+    ``finished``, ``race_position`` (1 = leader by distance), ``race_distance`` (m along the
+    centreline from the start line, negative on the grid behind it: how far round the race the
+    car is; unlike ``distance`` it is the same for two cars that stop at one place whatever
+    their grid slots, so it is the fair score of a grid start).
 
     ## Arguments
     ``n_cars`` (1-16, default 4), ``track`` ("circuit", "oval", "random" or a Track),
@@ -194,6 +197,7 @@ class RaceEnv(SimulationEnv):
             sim.lap.tolist(),
             sim.clean_laps.tolist(),
             sim.distance().tolist(),
+            sim.net_distance.tolist(),
             sim.damage.tolist(),
             sim.crashed.tolist(),
             sim.finished.tolist(),
@@ -203,12 +207,13 @@ class RaceEnv(SimulationEnv):
         infos = {}
         for agent in agents:
             i = self.agent_index[agent]
-            lap, clean, distance, damage, crashed, finished, position = rows[i]
+            lap, clean, distance, race_distance, damage, crashed, finished, position = rows[i]
             infos[agent] = {
                 "lap": lap,
                 "lap_times": list(sim.lap_times[i]),
                 "clean_laps": clean,
                 "distance": distance,
+                "race_distance": race_distance,
                 "damage": damage,
                 "crashed": crashed,
                 "finished": finished,

@@ -286,6 +286,13 @@ class RaceSimulation:
         """(n,) metres covered along the centreline since the start (net of reversing)."""
         return self.net_distance - self.start_distance
 
+    def race_distance(self) -> np.ndarray:
+        """(n,) metres along the centreline from the start line (negative behind it, on the
+        grid): how far round the race a car is, the figure race positions rank by. Unlike
+        :meth:`distance`, it does not favour a car that started further back: two cars that
+        stop at the same place have the same race distance, whatever their grid slots."""
+        return self.net_distance.copy()
+
 
 def observe_races(sims: list[RaceSimulation]) -> np.ndarray:
     """Observations of every car of several races on one track, stacked race after race.

@@ -16,9 +16,9 @@ Fitness (maximised):
   than the pole car before reaching the same spot, so that figure ranks grid slots, not
   drivers (a genome's fitness changed by that much when it moved up the grid).
 * ``criteria`` (N, 2): seed 000's lexicographic ranking, (-distance left, -time), for
-  RankGA; distance left is the race length minus the race distance. ``time`` is the finishing time for a car that completed ``max_laps`` laps, else
-  the race's full duration (``max_steps`` / control_hz), so the second criterion only
-  separates cars that finished.
+  RankGA; distance left is the race length minus the race distance. ``time`` is the
+  finishing time for a car that completed ``max_laps`` laps, else the race's full duration
+  (``max_steps`` / control_hz), so the second criterion only separates cars that finished.
 
 A race is the :class:`~robo_arena.envs.race.simulation.RaceSimulation` stepped directly (no
 PettingZoo dicts). :func:`race_group` is the single-race path a harness can wrap;

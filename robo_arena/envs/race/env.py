@@ -197,7 +197,7 @@ class RaceEnv(SimulationEnv):
             sim.lap.tolist(),
             sim.clean_laps.tolist(),
             sim.distance().tolist(),
-            sim.net_distance.tolist(),
+            sim.race_distance().tolist(),
             sim.damage.tolist(),
             sim.crashed.tolist(),
             sim.finished.tolist(),

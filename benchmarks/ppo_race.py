@@ -1,11 +1,15 @@
 """PPO on race_v0 `circuit` for a wall-clock budget: distance, laps and crashes over training.
 
-Run: ``python benchmarks/ppo_race.py [--minutes 10] [--out /tmp/ppo_race] [--env-kwargs JSON]``
+Run: ``python benchmarks/ppo_race.py [--minutes 10] [--out /tmp/ppo_race] [--env-kwargs JSON]
+[--batched] [--n-envs N] [--n-steps N] [--spare-copies M]``
 
 1. A uniformly random policy drives ``--random-episodes`` episodes: its mean distance per car
    per episode is the baseline.
 2. PPO with ``PPO_DEFAULTS["race_v0"]`` (env kwargs overridable) trains until ``--minutes``
    have passed (or ``--timesteps``). Every finished episode of an env copy is recorded.
+   ``--batched`` trains on :class:`~baselines.ppo.race_vec_env.RaceVecEnv` (the copies as races
+   of one simulation); ``--n-envs`` and ``--n-steps`` override the copies and the rollout length;
+   ``--spare-copies M`` turns on slot recycling with M extra copies (spare races when batched).
 3. Printed at ten points of training: agent-steps, episodes, the mean distance of the last
    20 episodes, laps, cars destroyed so far (seed 003's learning cost), best clean laps.
    Seed 003's success: some car drives ``--clean-laps`` (100) laps without contact; the cost
@@ -61,19 +65,29 @@ def main() -> None:
     parser.add_argument("--clean-laps", type=int, default=100)
     parser.add_argument("--out", default="/tmp/ppo_race")
     parser.add_argument("--progress-bar", action="store_true")
+    parser.add_argument("--batched", action="store_true", help="copies as races of one simulation (RaceVecEnv)")
+    parser.add_argument("--n-envs", type=int, default=None, help="env copies (default: PPO_DEFAULTS)")
+    parser.add_argument("--n-steps", type=int, default=None, help="rollout steps per slot (default: PPO_DEFAULTS)")
+    parser.add_argument("--spare-copies", type=int, default=0, help="slot recycling: extra copies (default 0: off)")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     config = default_config("race_v0").replace(
         env_kwargs=json.loads(args.env_kwargs), seed=args.seed, total_timesteps=args.timesteps,
-        progress_bar=args.progress_bar,
+        progress_bar=args.progress_bar, batched=args.batched,
     )
-    print(f"env_kwargs: {config.env_kwargs}")
+    if args.n_envs is not None:
+        config = config.replace(n_envs=args.n_envs)
+    if args.n_steps is not None:
+        config = config.replace(n_steps=args.n_steps)
+    print(f"env_kwargs: {config.env_kwargs}; n_envs {config.n_envs}, n_steps {config.n_steps}, "
+          f"batched {config.batched}, spare copies {args.spare_copies}")
     baseline, baseline_len = random_policy_distance(config.env_kwargs, args.random_episodes, args.seed)
     print(f"random policy: mean distance {baseline:.1f} m per car per episode (episode {baseline_len:.0f} steps)")
 
     start = time.perf_counter()
-    model, curve = train_ppo("race_v0", config, callback=StopAfterSeconds(args.minutes * 60))
+    model, curve = train_ppo("race_v0", config, callback=StopAfterSeconds(args.minutes * 60),
+                             spare_copies=args.spare_copies)
     minutes = (time.perf_counter() - start) / 60
     records = curve.records
     if not records:

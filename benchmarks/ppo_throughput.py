@@ -1,27 +1,40 @@
 """PPO training throughput on race_v0 beside PPO on a trivial env with the same spaces.
 
-Run: ``python benchmarks/ppo_throughput.py [--timesteps 65536] [--repeats 3] [--spare-copies 2] [--reset-below 4]``
+Run: ``python benchmarks/ppo_throughput.py [--timesteps 65536] [--repeats 3] [--spare-copies 2]
+[--reset-below 4] [--batched-races 16] [--batched-n-steps 128] [--batched-spare 4]``
 
-Both runs use the race_v0 default PPOConfig (``PPO_DEFAULTS["race_v0"]``: 2 copies x 8 cars,
-lasers7 observations, MultiDiscrete([3, 3]) actions, 2 x 64 networks, one torch thread), the
-same adapter (:class:`ParallelEnvVecEnv`) and :class:`MaskedPPO`, in one process, alternating.
-The trivial env has 8 agents with the same observation and action spaces; its step returns
-constant observations and never ends an agent early, so its cost is PPO's own (rollout forward
-passes, adapter, SB3 book-keeping, the update). Figures, medians of ``--repeats``:
+Two slot layouts, each with its own trivial baseline, all in one process, alternating:
+
+1. The race_v0 default PPOConfig (``PPO_DEFAULTS["race_v0"]``: 2 copies x 8 cars, lasers7
+   observations, MultiDiscrete([3, 3]) actions, 2 x 64 networks, one torch thread, 256 steps a
+   rollout) with :class:`MaskedPPO`, through
+   * the default adapter (:class:`ParallelEnvVecEnv`, one race_v0 per copy);
+   * the same with two optional adapter modes, not the default (``0`` leaves one out):
+     ``--spare-copies M`` (slot recycling: M extra env copies start new episodes in the slots
+     of cars that have crashed; episodes are not shortened) and ``--reset-below K`` (early
+     reset: a copy resets once fewer than K of its 8 cars are running, the rest truncated);
+   * :class:`RaceVecEnv` (``batched=True``: the 2 copies as 2 races of one simulation).
+2. ``--batched-races R`` copies (default 16; 0 skips the layout) as R races of one simulation
+   (``batched=True, n_envs=R``, ``n_steps=--batched-n-steps``, default 128: 16384 rows a
+   rollout), alone and with ``--batched-spare M`` spare races (default 4: slot recycling, the
+   slots of crashed cars go to a new race as soon as 8 are free). This layout learns at least
+   as well per agent-step as the default (``benchmarks/ppo_race.py --batched --n-envs 16
+   --n-steps 128 --spare-copies 4``; figures in ``docs/baselines/ppo.md``).
+
+Trivial baselines, per layout: ``trivial`` is an env of 8 agents with the same spaces through
+the same ParallelEnvVecEnv (constant observations, never ends an agent early: PPO's own cost
+plus the adapter's); ``trivial arrays`` is a VecEnv that returns preallocated arrays (PPO's
+cost alone, the strictest peer). Figures, medians of ``--repeats``:
 
 * ``slot-steps/s``: SB3's timesteps per second (every slot, every step, waiting slots included);
 * ``agent-steps/s``: live agent-steps per second (the transitions PPO learns from);
 * ``cpu agent-steps/s``: the same per second of this process's CPU time (``time.process_time``;
   one torch thread, so this is the single core's work). On a shared machine the CPU figure is
   the steadier one: other jobs change the wall clock of one measurement but not its CPU time;
-* ``env share``: the part of the CPU time spent inside the env copies' ``step`` calls;
-* ratio = race agent-steps/s / trivial agent-steps/s (goal >= 0.8), on wall and on CPU time.
-
-Two optional adapter modes, not the default, are timed beside it (``0`` leaves one out):
-``--spare-copies M`` (slot recycling: M extra env copies start new episodes in the slots of
-cars that have crashed; episodes are not shortened) and ``--reset-below K`` (early reset: a copy
-resets once fewer than K of its 8 cars are running, the rest truncated; see
-``ParallelEnvVecEnv``).
+* ``env share``: the part of the CPU time spent inside the env copies' ``step`` calls (for
+  RaceVecEnv: the simulation's step, observe and race restarts);
+* ratio = race agent-steps/s / trivial arrays agent-steps/s of the same layout (goal >= 0.8),
+  on wall and on CPU time.
 
 Each env's first reset (race_v0 builds its sensor-culling tables, about 1 s) is done before
 the clock starts.
@@ -37,9 +50,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv
 
 from baselines.ppo.config import default_config
 from baselines.ppo.masked import live_mask
+from baselines.ppo.race_vec_env import RaceVecEnv
 from baselines.ppo.train import build_model, make_vec_env
 from baselines.ppo.vec_env import ParallelEnvVecEnv
 from robo_arena import race_v0
@@ -82,6 +97,53 @@ class TrivialEnv(ParallelEnv):
         )
 
 
+class TrivialVecEnv(VecEnv):
+    """``num_envs`` slots of the given spaces as preallocated arrays: constant observations,
+    reward 0, every slot truncated together at ``max_steps`` (with ``terminal_observation``)."""
+
+    def __init__(self, num_envs: int, observation_space: spaces.Space, action_space: spaces.Space, max_steps: int):
+        super().__init__(num_envs, observation_space, action_space)
+        self.max_steps = max_steps
+        self._obs = np.full((num_envs, *observation_space.shape), 0.5, dtype=observation_space.dtype)
+        self._rewards = np.zeros(num_envs, dtype=np.float32)
+        self._running = np.zeros(num_envs, dtype=bool)
+        self._ending = np.ones(num_envs, dtype=bool)
+        self._empty = [{} for _ in range(num_envs)]
+        self.t = 0
+
+    def reset(self):
+        self.t = 0
+        return self._obs.copy()
+
+    def step_async(self, actions):
+        pass
+
+    def step_wait(self):
+        self.t += 1
+        if self.t < self.max_steps:
+            return self._obs.copy(), self._rewards.copy(), self._running.copy(), list(self._empty)
+        self.t = 0
+        infos = [{"terminal_observation": self._obs[0].copy(), "TimeLimit.truncated": True} for _ in range(self.num_envs)]
+        return self._obs.copy(), self._rewards.copy(), self._ending.copy(), infos
+
+    def close(self):
+        pass
+
+    def get_attr(self, attr_name, indices=None):
+        if attr_name == "render_mode":
+            return [None] * self.num_envs
+        raise AttributeError(attr_name)
+
+    def set_attr(self, attr_name, value, indices=None):
+        raise AttributeError(attr_name)
+
+    def env_method(self, method_name, *args, indices=None, **kwargs):
+        raise AttributeError(method_name)
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * self.num_envs
+
+
 class LiveCounter(BaseCallback):
     def __init__(self):
         super().__init__()
@@ -94,19 +156,26 @@ class LiveCounter(BaseCallback):
 
 
 def time_env_steps(vec_env) -> list[float]:
-    """Wrap each env copy's ``step`` to add its CPU seconds to the returned one-item list."""
+    """Wrap the env's step calls to add their CPU seconds to the returned one-item list: each
+    env copy's ``step`` (ParallelEnvVecEnv), or the batched simulation's ``step``, ``observe``
+    and ``reset_races`` (RaceVecEnv)."""
     spent = [0.0]
-    for env in vec_env.envs:
-        step = env.step
 
-        def timed(actions, step=step):
+    def timed(call):
+        def wrapper(*args):
             t0 = time.process_time()
             try:
-                return step(actions)
+                return call(*args)
             finally:
                 spent[0] += time.process_time() - t0
 
-        env.step = timed
+        return wrapper
+
+    if isinstance(vec_env, RaceVecEnv):
+        for name in ("step", "observe", "reset_races"):
+            setattr(vec_env.sim, name, timed(getattr(vec_env.sim, name)))
+    for env in getattr(vec_env, "envs", []):
+        env.step = timed(env.step)
     return spent
 
 
@@ -136,44 +205,70 @@ def main() -> None:
                         help="also time race_v0 with ParallelEnvVecEnv(spare_copies=M) (0: skip; default 2)")
     parser.add_argument("--reset-below", type=int, default=4,
                         help="also time race_v0 with ParallelEnvVecEnv(reset_below=K) (0: skip; default 4)")
+    parser.add_argument("--batched-races", type=int, default=16,
+                        help="second layout: this many copies as races of one RaceVecEnv (0: skip; default 16)")
+    parser.add_argument("--batched-n-steps", type=int, default=128,
+                        help="rollout steps per slot of the second layout (default 128)")
+    parser.add_argument("--batched-spare", type=int, default=4,
+                        help="also time the second layout with this many spare races (slot recycling; 0: skip)")
     args = parser.parse_args()
     config = default_config("race_v0").replace(progress_bar=False)
     probe = race_v0.parallel_env(**config.env_kwargs)
     n_cars = len(probe.possible_agents)
     obs_space, act_space = probe.observation_space("car_0"), probe.action_space("car_0")
     max_steps = config.env_kwargs.get("max_steps", 3000)
-    variants = {"race_v0": {}}  # name -> make_vec_env keyword arguments
+
+    def trivial(cfg):
+        return ParallelEnvVecEnv([lambda: TrivialEnv(n_cars, obs_space, act_space, max_steps) for _ in range(cfg.n_envs)])
+
+    def trivial_arrays(cfg):
+        return TrivialVecEnv(cfg.n_envs * n_cars, obs_space, act_space, max_steps)
+
+    # layout name -> (config, {variant name: vec env factory}); the last two of each are trivial.
+    default_variants = {"race_v0": lambda cfg: make_vec_env("race_v0", cfg)}
     if args.spare_copies:
-        variants[f"race_v0 spare_copies={args.spare_copies}"] = {"spare_copies": args.spare_copies}
+        default_variants[f"race_v0 spare_copies={args.spare_copies}"] = (
+            lambda cfg: make_vec_env("race_v0", cfg, spare_copies=args.spare_copies))
     if args.reset_below:
-        variants[f"race_v0 reset_below={args.reset_below}"] = {"reset_below": args.reset_below}
+        default_variants[f"race_v0 reset_below={args.reset_below}"] = (
+            lambda cfg: make_vec_env("race_v0", cfg, reset_below=args.reset_below))
+    default_variants["race_v0 batched (RaceVecEnv)"] = lambda cfg: make_vec_env("race_v0", cfg.replace(batched=True))
+    layouts = {f"{config.n_envs} copies x {n_cars} cars, n_steps {config.n_steps}": (config, default_variants)}
+    if args.batched_races:
+        races = args.batched_races
+        batched = config.replace(batched=True, n_envs=races, n_steps=args.batched_n_steps)
+        variants = {"race_v0 batched (RaceVecEnv)": lambda cfg: make_vec_env("race_v0", cfg)}
+        if args.batched_spare:
+            variants[f"race_v0 batched, spare_races={args.batched_spare}"] = (
+                lambda cfg: make_vec_env("race_v0", cfg, spare_copies=args.batched_spare))
+        layouts[f"{races} copies x {n_cars} cars, n_steps {batched.n_steps}"] = (batched, variants)
+    for cfg, variants in layouts.values():
+        variants["trivial"] = lambda cfg: trivial(cfg.replace(batched=False))
+        variants["trivial arrays"] = trivial_arrays
 
-    results: dict[str, list[dict]] = {name: [] for name in [*variants, "trivial"]}
-    for repeat in range(args.repeats):
-        cfg = config.replace(seed=repeat)
-        for name, kwargs in variants.items():
-            results[name].append(time_ppo(make_vec_env("race_v0", cfg, **kwargs), cfg, args.timesteps))
-        trivial = ParallelEnvVecEnv(
-            [lambda: TrivialEnv(n_cars, obs_space, act_space, max_steps) for _ in range(cfg.n_envs)]
-        )
-        results["trivial"].append(time_ppo(trivial, cfg, args.timesteps))
-
-    print(f"PPO ({config.n_envs} copies x {n_cars} agents, obs {obs_space.shape}, actions {act_space}), "
-          f"{args.timesteps} timesteps x {args.repeats} repeats, medians:")
-    med = {name: {k: statistics.median(r[k] for r in rows) for k in rows[0]} for name, rows in results.items()}
-    width = max(len(name) for name in med)
-    for name, m in med.items():
-        print(f"  {name:{width}s}  slot-steps/s {m['slot']:6.0f}  agent-steps/s {m['live']:6.0f}  "
-              f"cpu agent-steps/s {m['cpu_live']:6.0f}  live fraction {m['live_fraction']:.2f}  "
-              f"env share {m['env_share']:.2f}")
-    for name in med:
-        if name == "trivial":
-            continue
-        per_repeat = [r["cpu_live"] / t["cpu_live"] for r, t in zip(results[name], results["trivial"])]
-        print(f"ratio {name} / trivial: agent-steps/s {med[name]['live'] / med['trivial']['live']:.2f} (wall), "
-              f"{med[name]['cpu_live'] / med['trivial']['cpu_live']:.2f} (cpu; per repeat "
-              f"{', '.join(f'{x:.2f}' for x in per_repeat)}), slot-steps/s "
-              f"{med[name]['slot'] / med['trivial']['slot']:.2f} (goal >= 0.80)")
+    print(f"PPO, obs {obs_space.shape}, actions {act_space}, {args.timesteps} timesteps x {args.repeats} repeats, medians:")
+    for layout, (cfg0, variants) in layouts.items():
+        results: dict[str, list[dict]] = {name: [] for name in variants}
+        for repeat in range(args.repeats):
+            cfg = cfg0.replace(seed=repeat)
+            for name, make in variants.items():
+                results[name].append(time_ppo(make(cfg), cfg, args.timesteps))
+        print(f"\n{layout}:")
+        med = {name: {k: statistics.median(r[k] for r in rows) for k in rows[0]} for name, rows in results.items()}
+        width = max(len(name) for name in med)
+        for name, m in med.items():
+            print(f"  {name:{width}s}  slot-steps/s {m['slot']:6.0f}  agent-steps/s {m['live']:6.0f}  "
+                  f"cpu agent-steps/s {m['cpu_live']:6.0f}  live fraction {m['live_fraction']:.2f}  "
+                  f"env share {m['env_share']:.2f}")
+        peer = "trivial arrays"
+        for name in med:
+            if name.startswith("trivial"):
+                continue
+            per_repeat = [r["cpu_live"] / t["cpu_live"] for r, t in zip(results[name], results[peer])]
+            print(f"  ratio {name} / {peer}: agent-steps/s {med[name]['live'] / med[peer]['live']:.2f} (wall), "
+                  f"{med[name]['cpu_live'] / med[peer]['cpu_live']:.2f} (cpu; per repeat "
+                  f"{', '.join(f'{x:.2f}' for x in per_repeat)}), slot-steps/s "
+                  f"{med[name]['slot'] / med[peer]['slot']:.2f} (goal >= 0.80)")
 
 
 if __name__ == "__main__":

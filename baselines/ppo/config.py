@@ -17,6 +17,10 @@ class PPOConfig:
     """Keyword arguments of the environment's ``parallel_env(...)``."""
     n_envs: int = 2
     """Copies of the environment stepped together; VecEnv slots = n_envs x agents per copy."""
+    batched: bool = False
+    """race_v0 only: run the n_envs copies as races side by side in one simulation
+    (:class:`~baselines.ppo.race_vec_env.RaceVecEnv`: one physics and sensor call per step for
+    every car, several times cheaper per car-step) instead of one race_v0 each."""
     total_timesteps: int = 200_000
     """Training budget in VecEnv slot-steps (SB3's count: every slot every step, waiting slots included)."""
     n_steps: int = 256
@@ -79,6 +83,8 @@ class PPOConfig:
             raise ValueError(f"PPOConfig.role={self.role!r}; must be None or an agent-name prefix such as 'predator'")
         if not isinstance(self.opponent, str) or not self.opponent:
             raise ValueError(f"PPOConfig.opponent={self.opponent!r}; must be 'bbr' or a checkpoint path")
+        if not isinstance(self.batched, bool):
+            raise ValueError(f"PPOConfig.batched={self.batched!r}; must be True or False")
         if not self.net_arch or any(not isinstance(w, int) or w < 1 for w in self.net_arch):
             raise ValueError(f"PPOConfig.net_arch={self.net_arch!r}; must be a non-empty list of positive ints")
 

@@ -33,6 +33,7 @@ from stable_baselines3.common.utils import ConstantSchedule
 
 from baselines.ppo.config import PPOConfig, default_config, field_docs
 from baselines.ppo.masked import MaskedPPO, MaskedRolloutBuffer, live_mask
+from baselines.ppo.race_vec_env import RaceVecEnv
 from baselines.ppo.vec_env import ParallelEnvVecEnv
 
 CONFIG_KEY = "robo_arena_ppo"  # the zip's data entry holding {"env_name", "config"} as plain JSON
@@ -65,7 +66,7 @@ def make_vec_env(
     opponent: Any = None,
     reset_below: int = 1,
     spare_copies: int = 0,
-) -> ParallelEnvVecEnv:
+) -> ParallelEnvVecEnv | RaceVecEnv:
     """``config.n_envs`` copies of the env (a name from :func:`env_factories`, or a factory).
 
     With ``config.role`` set, only the agents ``<role>_<i>`` get slots and the other team is
@@ -78,7 +79,19 @@ def make_vec_env(
     resets once fewer than that many of its agents are still running, the rest truncated.
     ``spare_copies`` (default 0: off; not with ``config.role``) recycles the slots of ended agents:
     that many extra copies start new episodes in them (episodes are not shortened).
+
+    ``config.batched`` (race_v0 only) returns a :class:`~baselines.ppo.race_vec_env.RaceVecEnv`:
+    the copies as races of one simulation, with the same slot semantics (``spare_copies``
+    becomes its ``spare_races``).
     """
+    if config.batched:
+        if env != "race_v0" or config.role is not None or reset_below != 1:
+            raise ValueError(
+                f"PPOConfig.batched=True runs race_v0 copies as one batched race (RaceVecEnv); env={env!r}, "
+                f"role={config.role!r}, reset_below={reset_below} given, but it needs env='race_v0', no role "
+                "and reset_below=1"
+            )
+        return RaceVecEnv(config.env_kwargs, n_races=config.n_envs, spare_races=spare_copies)
     if isinstance(env, str):
         factories = env_factories()
         if env not in factories:
@@ -358,7 +371,7 @@ def load(path: str | Path, env: str | Callable[[], Any] | None = None) -> Masked
     env = env_name if env is None else env
     if env is None:
         raise ValueError(f"{path}: trained on a custom env factory; pass env=<the factory> to load()")
-    probe = make_vec_env(env, config.replace(n_envs=1), opponent=lambda observations: {})  # spaces only
+    probe = make_vec_env(env, config.replace(n_envs=1, batched=False), opponent=lambda observations: {})  # spaces only
     probe.close()
     with zipfile.ZipFile(path) as archive:
         data = json.loads(archive.read("data").decode("utf-8"))
@@ -405,7 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
         help_text = docs.get(f.name, "")
         if f.name == "net_arch":
             parser.add_argument(flag, type=int, nargs="+", default=None, help=help_text)
-        elif f.name in ("progress_bar",):
+        elif f.name in ("progress_bar", "batched"):
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
         elif f.name in ("seed",):
             parser.add_argument(flag, type=lambda s: None if s.lower() == "none" else int(s), default=None, help=help_text)

@@ -40,9 +40,14 @@ def simulation_calls() -> int:
     return _calls_in_process
 
 
-def _count_call() -> None:
+def record_simulation_call() -> None:
+    """Count one reset or step of a simulation driven without a :class:`SimulationEnv` (a
+    batched VecEnv over a simulation), so that :func:`simulation_calls` sees it too."""
     global _calls_in_process
     _calls_in_process += 1
+
+
+_count_call = record_simulation_call
 
 
 class SimulationEnv(ParallelEnv):

@@ -180,46 +180,11 @@ class RaceEnv(SimulationEnv):
         return obs, rewards, terminations, truncations, infos
 
     def _controls(self, batch: np.ndarray) -> np.ndarray:
-        """(k, action) validated actions -> (k, 4) steer, throttle, brake, gear."""
-        controls = np.zeros((len(batch), 4))
-        if self.config.action_type == "discrete":
-            steer, throttle = batch[:, 0].astype(np.intp), batch[:, 1].astype(np.intp)
-            controls[:, 0] = DISCRETE_STEER[steer]
-            controls[:, 1] = DISCRETE_THROTTLE[throttle]
-            controls[:, 2] = DISCRETE_BRAKE[throttle]
-        else:
-            controls[:, : batch.shape[1]] = batch
-        return controls
+        return action_controls(self.config.action_type, batch)
 
     def _infos(self, agents: list[str]) -> dict:
-        sim = self.sim
-        columns = zip(
-            sim.lap.tolist(),
-            sim.clean_laps.tolist(),
-            sim.distance().tolist(),
-            sim.race_distance().tolist(),
-            sim.damage.tolist(),
-            sim.crashed.tolist(),
-            sim.finished.tolist(),
-            sim.race_positions().tolist(),
-        )
-        rows = list(columns)
-        infos = {}
-        for agent in agents:
-            i = self.agent_index[agent]
-            lap, clean, distance, race_distance, damage, crashed, finished, position = rows[i]
-            infos[agent] = {
-                "lap": lap,
-                "lap_times": list(sim.lap_times[i]),
-                "clean_laps": clean,
-                "distance": distance,
-                "race_distance": race_distance,
-                "damage": damage,
-                "crashed": crashed,
-                "finished": finished,
-                "race_position": position,
-            }
-        return infos
+        rows = car_infos(self.sim, [self.agent_index[agent] for agent in agents])
+        return dict(zip(agents, rows))
 
     def _make_renderer(self) -> RaceRenderer:
         return RaceRenderer(self.sim.track, self.render_mode, fps=self.config.control_hz)
@@ -228,3 +193,46 @@ class RaceEnv(SimulationEnv):
         """Global state: every car's x, y, heading, vx, vy and alive flag, (n * 6,) float32."""
         sim = self.sim
         return np.column_stack([sim.position, sim.heading, sim.velocity, sim.alive]).astype(np.float32).ravel()
+
+
+def action_controls(action_type: str, batch: np.ndarray) -> np.ndarray:
+    """(k, action) validated actions -> (k, 4) steer, throttle, brake, gear."""
+    controls = np.zeros((len(batch), 4))
+    if action_type == "discrete":
+        steer, throttle = batch[:, 0].astype(np.intp), batch[:, 1].astype(np.intp)
+        controls[:, 0] = DISCRETE_STEER[steer]
+        controls[:, 1] = DISCRETE_THROTTLE[throttle]
+        controls[:, 2] = DISCRETE_BRAKE[throttle]
+    else:
+        controls[:, : batch.shape[1]] = batch
+    return controls
+
+
+def car_infos(sim: RaceSimulation, rows: list[int]) -> list[dict]:
+    """The info dicts (see :class:`RaceEnv`'s docstring) of the cars in ``rows``."""
+    columns = zip(
+        sim.lap.tolist(),
+        sim.clean_laps.tolist(),
+        sim.distance().tolist(),
+        sim.race_distance().tolist(),
+        sim.damage.tolist(),
+        sim.crashed.tolist(),
+        sim.finished.tolist(),
+        sim.race_positions().tolist(),
+    )
+    table = list(columns)
+    infos = []
+    for i in rows:
+        lap, clean, distance, race_distance, damage, crashed, finished, position = table[i]
+        infos.append({
+            "lap": lap,
+            "lap_times": list(sim.lap_times[i]),
+            "clean_laps": clean,
+            "distance": distance,
+            "race_distance": race_distance,
+            "damage": damage,
+            "crashed": crashed,
+            "finished": finished,
+            "race_position": position,
+        })
+    return infos

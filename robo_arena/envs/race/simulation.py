@@ -4,6 +4,16 @@
 seed always starts from the same solver state), the per-car arrays and the lap, crash and
 reward book-keeping. Controllers and tests can drive it directly with an (n, 4) control
 array; :mod:`robo_arena.envs.race.env` adapts it to the PettingZoo parallel API.
+
+``RaceSimulation(config, n_races=R)`` runs R independent races of ``config.n_cars`` cars side
+by side in one space (cars ``r * n_cars .. (r + 1) * n_cars - 1`` are race r): one pymunk step,
+one dynamics call and one sensor call for all of them, which is what makes many small races
+cheap (the per-step cost is mostly per call, not per car). Cars of different races never
+collide or sense each other; each race has its own grid, step count, laps and positions, and
+:meth:`RaceSimulation.reset_races` restarts some races while the others go on. One thing is
+shared: the physics sub-step count of a control step follows the fastest car of all races, so
+a race of a batch is not bit-identical to the same race run alone (it is when every race of
+the batch is driven alike, e.g. R = 1).
 """
 
 from __future__ import annotations
@@ -18,7 +28,8 @@ from robo_arena.envs.race import sensors
 from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
-from robo_arena.envs.race.tracks import Track, make_track
+from robo_arena.envs.race.tracks import Track, TrackProjection, make_track
+from robo_arena.sim.validation import check_int
 from robo_arena.sim.world import ROBOT, WALL, BodyStates, ContactLog, add_static_segments, make_space
 
 WALL_RADIUS = 0.1  # m, half thickness of the wall segments
@@ -31,6 +42,8 @@ DAMAGE_IMPULSE_THRESHOLD = 600.0  # N s in one sub-step below which a contact do
 GRID_FRONT_GAP = 6.0  # m, from the start line back to the first car on the grid
 GRID_ROW_SPACING = 8.0  # m, between grid rows (two cars per row, staggered)
 NO_CATEGORY = pymunk.ShapeFilter(categories=0, mask=0)
+FIRST_RACE_BIT = 2  # collision-category bits 2..31 tell the races of a batch apart
+MAX_COLLIDING_RACES = 32 - FIRST_RACE_BIT  # races per batch with car_collisions=True
 
 
 @dataclass
@@ -44,17 +57,33 @@ class StepEvents:
 
 
 class RaceSimulation:
-    """All cars of one race. Arrays are indexed by car number 0..n-1."""
+    """All cars of one race (or of ``n_races`` races side by side). Arrays are indexed by car
+    number 0..n-1, n = n_races x n_cars; ``race[i]`` is car i's race."""
 
-    def __init__(self, config: RaceConfig, spec: CarSpec = CarSpec()):
+    def __init__(self, config: RaceConfig, spec: CarSpec = CarSpec(), n_races: int = 1):
+        check_int("n_races", n_races, 1)
+        if n_races > 1 and not isinstance(config.track, Track) and config.track == "random":
+            raise ValueError(
+                "n_races > 1 needs one fixed track for every race (track='random' draws a new track at "
+                "each reset); pass a named track or a Track"
+            )
+        if n_races > MAX_COLLIDING_RACES and config.car_collisions and config.n_cars > 1:
+            raise ValueError(
+                f"n_races={n_races} with car_collisions=True: at most {MAX_COLLIDING_RACES} races of "
+                "colliding cars fit in one space (one collision category each); use fewer races or ghost cars"
+            )
         self.config = config
         self.spec = spec
-        self.n = config.n_cars
+        self.n_races = n_races
+        self.cars_per_race = config.n_cars
+        self.n = n_races * config.n_cars
+        self.race = np.repeat(np.arange(n_races), config.n_cars)
         self.dt = 1.0 / config.control_hz
         self.min_substeps = max(1, math.ceil(MIN_PHYSICS_HZ / config.control_hz))
         self.track: Track | None = None
         self.sensing: TrackSensing | None = None
         self.steps = 0
+        self.race_steps = np.zeros(n_races, np.int64)
 
     # ------------------------------------------------------------------ reset
     def reset(self, rng: np.random.Generator) -> None:
@@ -71,7 +100,8 @@ class RaceSimulation:
         self._place_cars(rng)
         n = self.n
         self.rng = rng
-        self.steps = 0
+        self.steps = 0  # control steps since this reset (every race)
+        self.race_steps = np.zeros(self.n_races, np.int64)  # control steps of each race's episode
         self.alive = np.ones(n, bool)  # still racing
         self.crashed = np.zeros(n, bool)
         self.finished = np.zeros(n, bool)
@@ -92,24 +122,86 @@ class RaceSimulation:
         self.net_distance = self.s - track.length
         self.start_distance = self.net_distance.copy()
         self.projection = projection
+        self.progress = np.zeros(n)
+
+    def reset_races(self, races, rng: np.random.Generator) -> None:
+        """Start the given races (indices) anew, on the same track, while the others go on.
+
+        Their cars return to the start at rest and racing, with laps, damage and distances
+        cleared; ``race_steps`` of those races restarts at 0. ``rng`` draws what a reset
+        draws (the phase of a spread start), race by race in the order given.
+        """
+        races = np.unique(np.asarray(races, dtype=np.intp))
+        if races.size and (races[0] < 0 or races[-1] >= self.n_races):
+            raise ValueError(f"reset_races: race indices must be in [0, {self.n_races}), got {races.tolist()}")
+        cars = np.isin(self.race, races)
+        self._place_cars(rng, races)
+        for index in np.flatnonzero(cars):
+            # Out of the space and back: drops the contacts the car's shape still holds from
+            # its crash, so a restarted race starts from the solver state of a fresh reset.
+            # (Only the shape: removing a body would reorder pymunk's body array.)
+            # And a position update of 0 s, which clears the body's bias velocity (the
+            # solver's push out of the wall at the crash, else applied in the next sub-step).
+            shape = self.shapes[index]
+            self.space.remove(shape)
+            shape.filter = self.car_filters[self.race[index]]
+            self.space.add(shape)
+            pymunk.Body.update_position(self.bodies[index], 0.0)
+            self.lap_times[index] = []
+        self.alive[cars] = True
+        self.crashed[cars] = False
+        self.finished[cars] = False
+        self.damage[cars] = 0.0
+        self.lap[cars] = 0
+        self.clean_laps[cars] = 0
+        self.lap_dirty[cars] = False
+        self.lap_start_time[cars] = 0.0
+        self.gear[cars] = 1
+        self.controls[cars] = 0.0
+        self.progress[cars] = 0.0
+        self.race_steps[races] = 0
+        self._read_state()
+        fresh = self.track.project(self.position[cars])
+        fields = [old.copy() for old in self.projection]
+        for field, new in zip(fields, fresh):
+            field[cars] = new
+        self.projection = TrackProjection(*fields)
+        self.track_index = self.projection.index
+        self.s = self.projection.s
+        self.net_distance[cars] = fresh.s - self.track.length
+        self.start_distance[cars] = self.net_distance[cars]
+
+    def retire_races(self, races) -> None:
+        """Take every car of the given races (indices) out of the race: they stop where they
+        are, stop colliding and are no longer sensed, as a destroyed car does (``crashed`` and
+        ``finished`` are left as they are). :meth:`reset_races` brings them back."""
+        cars = np.isin(self.race, np.asarray(races, dtype=np.intp)) & self.alive
+        if cars.any():
+            self._retire(cars)
 
     def _build_space(self) -> None:
         config, spec = self.config, self.spec
         self.space = make_space()
         seg_a, seg_b = self.track.simplified_wall_segments()
         add_static_segments(self.space, seg_a, seg_b, WALL_RADIUS, category=WALL, friction=0.3)
-        car_mask = WALL | (ROBOT if config.car_collisions else 0)
-        self.car_filter = pymunk.ShapeFilter(categories=ROBOT, mask=car_mask)
+        if self.n_races == 1:
+            car_mask = WALL | (ROBOT if config.car_collisions else 0)
+            self.car_filters = [pymunk.ShapeFilter(categories=ROBOT, mask=car_mask)]
+        else:  # one category bit per race: a car collides with the walls and its own race's cars
+            bits = [1 << (FIRST_RACE_BIT + r % MAX_COLLIDING_RACES) for r in range(self.n_races)]
+            self.car_filters = [
+                pymunk.ShapeFilter(categories=bit, mask=WALL | (bit if config.car_collisions else 0)) for bit in bits
+            ]
         self.bodies: list[pymunk.Body] = []
         self.shapes: list[pymunk.Poly] = []
-        for _ in range(self.n):
+        for race in self.race.tolist():
             body = pymunk.Body(spec.mass, spec.moment)
             core = (spec.length - 2 * CAR_RADIUS, spec.width - 2 * CAR_RADIUS)
             shape = pymunk.Poly.create_box(body, core, CAR_RADIUS)  # outer size: length x width
             shape.friction = 0.5
             shape.elasticity = 0.1
             shape.collision_type = ROBOT
-            shape.filter = self.car_filter
+            shape.filter = self.car_filters[race]
             self.space.add(body, shape)
             self.bodies.append(body)
             self.shapes.append(shape)
@@ -117,22 +209,26 @@ class RaceSimulation:
         self.contacts = ContactLog(self.space, [(ROBOT, WALL), (ROBOT, ROBOT)])
         self.states = BodyStates(self.space, self.n)
 
-    def _place_cars(self, rng: np.random.Generator) -> None:
-        track, n = self.track, self.n
+    def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None) -> None:
+        """Put the cars of ``races`` (default all) at the start, at rest."""
+        track, k = self.track, self.cars_per_race
+        races = np.arange(self.n_races) if races is None else races
+        slot = np.tile(np.arange(k), len(races))  # each car's place within its race
         if self.config.start == "grid":
-            rows = np.arange(n) // 2
-            column = np.arange(n) % 2  # 0: left of the axis, 1: right, half a row further back
+            rows = slot // 2
+            column = slot % 2  # 0: left of the axis, 1: right, half a row further back
             back = GRID_FRONT_GAP + rows * GRID_ROW_SPACING + column * GRID_ROW_SPACING / 2
             s = track.length - back
             lateral = np.where(column == 0, 1.0, -1.0) * track.width / 4
-        else:  # spread: evenly around the track from a random phase, on the axis
-            phase = rng.uniform(0.0, track.length)
-            s = np.mod(phase + np.arange(n) * track.length / n, track.length)
-            lateral = np.zeros(n)
+        else:  # spread: evenly around the track from a random phase (one per race), on the axis
+            phase = np.repeat([rng.uniform(0.0, track.length) for _ in range(len(races))], k)
+            s = np.mod(phase + slot * track.length / k, track.length)
+            lateral = np.zeros(len(slot))
         points, headings = track.point_at(s)
         normals = np.stack([-np.sin(headings), np.cos(headings)], axis=1)
         points = points + lateral[:, None] * normals
-        for body, point, heading in zip(self.bodies, points, headings):
+        bodies = [self.bodies[i] for r in races.tolist() for i in range(r * k, (r + 1) * k)]
+        for body, point, heading in zip(bodies, points, headings):
             body.position = (float(point[0]), float(point[1]))
             body.angle = float(heading)
             body.velocity = (0.0, 0.0)
@@ -182,6 +278,7 @@ class RaceSimulation:
                     parked = ~self.alive
         self.crashed |= crashed_now
         self.steps += 1
+        self.race_steps += 1
         self._read_state()
         finished_now = self._update_progress(alive_before & ~crashed_now, contact_now)
         reward = self._reward(alive_before, crashed_now)
@@ -232,20 +329,20 @@ class RaceSimulation:
         self.s = projection.s
         self.track_index = projection.index
         self.net_distance += delta
-        time = self.steps * self.dt
+        time = self.race_steps[self.race] * self.dt  # (n,) s into each car's race
         completed = racing & (self.net_distance >= (self.lap + 1) * track.length)
         finished_now = np.zeros(self.n, bool)
         for index in np.flatnonzero(completed):
             self.lap[index] += 1
-            self.lap_times[index].append(float(time - self.lap_start_time[index]))
-            self.lap_start_time[index] = time
+            self.lap_times[index].append(float(time[index] - self.lap_start_time[index]))
+            self.lap_start_time[index] = time[index]
             self.clean_laps[index] = 0 if self.lap_dirty[index] else self.clean_laps[index] + 1
             self.lap_dirty[index] = contact[index]
             if self.lap[index] >= self.config.max_laps:
                 finished_now[index] = True
         # The timer of lap 1 starts at the first crossing of the line.
         crossed_start = racing & (self.net_distance >= 0) & (self.net_distance - delta < 0)
-        self.lap_start_time[crossed_start] = time
+        self.lap_start_time[crossed_start] = time[crossed_start]
         if finished_now.any():
             self.finished |= finished_now
             self._retire(finished_now)
@@ -273,14 +370,21 @@ class RaceSimulation:
         lateral = -self.velocity[:, 0] * sin_h + self.velocity[:, 1] * cos_h
         return forward, lateral
 
-    def observe(self) -> np.ndarray:
-        """(n, obs_size) float32 observations of every car (rows of retired cars included)."""
-        return observe_races([self])
+    def observe(self, rows: np.ndarray | None = None) -> np.ndarray:
+        """(n, obs_size) float32 observations of every car (rows of retired cars included), or
+        of the cars ``rows`` only ((len(rows), obs_size); the sensors are then computed for
+        those cars alone, which is what a batch of races with many parked cars saves; with
+        sensor noise the draws then differ from a full call's)."""
+        return observe_races([self], rows)
 
     def race_positions(self) -> np.ndarray:
-        """(n,) 1-based race positions by distance covered (ties share the better place)."""
+        """(n,) 1-based race positions by distance covered, within each car's race (ties share
+        the better place)."""
         order = -self.net_distance
-        return 1 + (order[None, :] < order[:, None]).sum(axis=1)
+        ahead = order[None, :] < order[:, None]
+        if self.n_races > 1:
+            ahead &= self.race[None, :] == self.race[:, None]
+        return 1 + ahead.sum(axis=1)
 
     def distance(self) -> np.ndarray:
         """(n,) metres covered along the centreline since the start (net of reversing)."""
@@ -294,20 +398,28 @@ class RaceSimulation:
         return self.net_distance.copy()
 
 
-def observe_races(sims: list[RaceSimulation]) -> np.ndarray:
+def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) -> np.ndarray:
     """Observations of every car of several races on one track, stacked race after race.
 
     Each sensor is one numpy call for all cars of all races (cars see opponents of their own
     race only). With sensor noise, each race draws from its own generator, so the result
-    always equals ``np.concatenate([sim.observe() for sim in sims])``.
+    always equals ``np.concatenate([sim.observe() for sim in sims])``. ``rows`` (indices into
+    that stack; one simulation only) restricts the result, and the sensors' work, to those cars.
     """
     first = sims[0]
     config = first.config
     if len(sims) > 1 and any(sim.track is not first.track or sim.config.sensors != config.sensors for sim in sims):
         raise ValueError("observe_races needs races on one track with one sensor preset")
+    if rows is not None and len(sims) > 1:
+        raise ValueError("observe_races: rows needs a single simulation")
     if config.sensor_noise > 0 and len(sims) > 1:
         return np.concatenate([observe_races([sim]) for sim in sims])
-    stack = (lambda get: get(first)) if len(sims) == 1 else (lambda get: np.concatenate([get(sim) for sim in sims]))
+    if len(sims) > 1:
+        stack = lambda get: np.concatenate([get(sim) for sim in sims])  # noqa: E731
+    elif rows is None:
+        stack = lambda get: get(first)  # noqa: E731
+    else:
+        stack = lambda get: get(first)[rows]  # noqa: E731
     position = stack(lambda sim: sim.position)
     heading = stack(lambda sim: sim.heading)
     edge = stack(lambda sim: sim.projection.index)
@@ -322,9 +434,17 @@ def observe_races(sims: list[RaceSimulation]) -> np.ndarray:
     angle = stack(lambda sim: sim.projection.heading) - heading
     angle = (angle + np.pi) % (2 * np.pi) - np.pi
     ranges = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.TRACK_RAY_ANGLES, sensors.TORCS_RANGE)
-    race = None if len(sims) == 1 else np.repeat(np.arange(len(sims)), [sim.n for sim in sims])
-    opponents = sensors.opponent_distances(position, heading, stack(lambda sim: sim.alive), race)
+    if len(sims) == 1 and first.n_races == 1:
+        race = None
+    else:  # every race of every simulation gets its own id
+        offsets = np.cumsum([0] + [sim.n_races for sim in sims[:-1]])
+        race = np.concatenate([sim.race + offset for sim, offset in zip(sims, offsets)])
+    if rows is None:
+        opponents = sensors.opponent_distances(position, heading, stack(lambda sim: sim.alive), race)
+    else:  # opponents are every present car of the race, not only the rows asked for
+        opponents = sensors.opponent_distances(first.position, first.heading, first.alive, race)[rows]
     return sensors.torcs_observation(
         angle, stack(lambda sim: sim.projection.track_pos), ranges, forward, lateral,
         stack(lambda sim: sim.gear), opponents, config.sensor_noise, first.rng,
     )
+

@@ -1,0 +1,309 @@
+"""race_v0 as a Stable-Baselines3 VecEnv whose env copies are races of one batched simulation.
+
+:class:`~baselines.ppo.vec_env.ParallelEnvVecEnv` steps each copy of ``race_v0`` on its own:
+one pymunk step, one dynamics call and one sensor call per copy and control step. The race's
+step costs mostly per call, not per car (about 280 us a call plus 9 us a car with lasers7), so
+copies of 8 cars spend most of their time on call overhead. :class:`RaceVecEnv` runs the
+``n_races`` copies as races side by side in one
+:class:`~robo_arena.envs.race.simulation.RaceSimulation` (``n_races=R``) and reads and writes
+slots as numpy arrays, with no per-agent dicts on the way: one call per control step for all
+cars (``benchmarks/ppo_throughput.py`` measures both adapters).
+
+Slots and their semantics are those of :class:`ParallelEnvVecEnv` without an opponent team
+(slot ``r * n_cars + j`` is car ``j`` of race ``r``):
+
+* an ending car's slot reports ``done=True`` with ``info["terminal_observation"]``,
+  ``info["TimeLimit.truncated"]`` (True at ``max_steps`` only, so SB3 bootstraps there and not
+  at a crash or the finish), ``info["episode"] = {"r", "l", "t"}`` and race_v0's info for the
+  car (``lap``, ``distance``, ``race_distance``, ``crashed``, ...);
+* it then *waits* until every car of its race has ended: zero observation, reward 0,
+  ``done=True``, ``info["dead_slot"] = True``, ``step_live[slot]`` False (MaskedPPO trains on
+  live rows only);
+* when every car of a race has ended, that race restarts at once (the others go on) and the
+  race's first slot gets ``info["env_episode"] = {"r", "l", "agent_infos"}``.
+
+Slot recycling (``spare_races=M``, off by default; ``spare_copies`` of ``make_vec_env``/
+``train_ppo`` when ``PPOConfig.batched``): the simulation holds M more races than slot groups.
+A car that ends frees its slot at once (the slot then waits, masked, as above); after each
+step, while ``n_cars`` slots are free and a race is idle (all its cars ended), the lowest idle
+race starts anew with its cars in the lowest free slots, and a race that is over waits out of
+the race (``RaceSimulation.retire_races``) until then. Episodes run to their own end, nothing is
+truncated or fabricated, and each hand-over is a ``done=True`` followed by a grid start's
+observation, as :class:`ParallelEnvVecEnv`'s ``spare_copies`` does; ``env_episode`` comes on
+the slot of the race's first car that ended in its last step. ``slot_car[s]`` is the
+simulation row (race ``row // n_cars``, car ``row % n_cars``) in slot ``s``, -1 while free.
+
+Differences, all documented choices:
+
+* a running car's slot gets an empty info dict (race_v0's per-car info is built only for cars
+  that end: building it for every car every step would cost more than the simulation of a
+  car does); nothing in SB3 or in :mod:`baselines.ppo.train` reads it;
+* one generator for the whole batch: ``seed(s)`` seeds the next ``reset()`` with ``s`` (not
+  ``s + c`` per copy), and race restarts continue that generator;
+* the batch shares the physics sub-step count of each control step (that of the fastest car of
+  all races), so a race here is not bit-identical to a lone ``race_v0`` with the same actions
+  (with ``n_races=1`` it is, and a test checks that slot by slot);
+* ``track="random"`` is refused (all races need one track), and ``render_mode`` must be None.
+
+Each ``reset()`` and ``step`` counts as a simulation call
+(:func:`robo_arena.sim.parallel_env.simulation_calls`), so the harness's monitor sees a method
+that trains on it behind the monitor's back.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from stable_baselines3.common.vec_env import VecEnv
+
+from robo_arena.envs.race.env import RaceEnv, action_controls, car_infos
+from robo_arena.envs.race.simulation import RaceSimulation
+from robo_arena.sim.parallel_env import record_simulation_call
+
+
+class RaceVecEnv(VecEnv):
+    """``n_races`` copies of ``race_v0(**env_kwargs)`` as one batched race, one slot per car.
+
+    :param env_kwargs: keyword arguments of ``race_v0.parallel_env`` (checked by it).
+    :param n_races: env copies (races) that hold slots, at least 1.
+    :param spare_races: extra races without slots (slot recycling; default 0: off). A car
+        that ends frees its slot; as soon as ``n_cars`` slots are free and a race is idle,
+        that race starts anew with its cars in the lowest free slots.
+    """
+
+    def __init__(self, env_kwargs: dict[str, Any] | None = None, n_races: int = 2, spare_races: int = 0):
+        env_kwargs = dict(env_kwargs or {})
+        if env_kwargs.get("render_mode") is not None:
+            raise ValueError("RaceVecEnv: render_mode must be None (a batch of races has no single picture)")
+        for name, value, low in (("n_races", n_races, 1), ("spare_races", spare_races, 0)):
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
+                raise ValueError(f"RaceVecEnv: {name}={value!r}; must be an integer >= {low}")
+        self.prototype = RaceEnv(**env_kwargs)  # validates the arguments and builds the spaces
+        config = self.config = self.prototype.config
+        self.sim = RaceSimulation(config, n_races=n_races + spare_races)  # checks the track
+        self.n_races, self.spare_races = int(n_races), int(spare_races)
+        self.n_cars = k = config.n_cars
+        self.agents = list(self.prototype.possible_agents)
+        obs_space = self.prototype.observation_space(self.agents[0])
+        act_space = self.prototype.action_space(self.agents[0])
+        super().__init__(n_races * k, obs_space, act_space)
+        self.discrete = config.action_type == "discrete"
+        if not self.discrete:
+            self._low, self._high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
+        self.live = np.zeros(self.num_envs, dtype=bool)  # slot has a car that acts next step
+        self.step_live = np.ones(self.num_envs, dtype=bool)  # slot's last transition was real
+        self.slot_car = np.arange(self.num_envs)  # the car (simulation row) in each slot; -1: free
+        self.car_running = np.zeros(self.sim.n, dtype=bool)  # car holds a slot and has not ended
+        self._race_starts = np.arange(0, self.sim.n, k)
+        self._obs = np.zeros((self.num_envs, *obs_space.shape), dtype=obs_space.dtype)
+        self._ep_return = np.zeros(self.num_envs)
+        self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
+        self._race_t0 = np.zeros(self.sim.n_races)
+        self._final: list[dict] = [{} for _ in range(self.sim.n_races)]
+        self._seed: int | None = None
+        self.np_random, _ = seeding.np_random(None)
+        self._has_reset = False
+        self._actions: np.ndarray | None = None
+        self.closed = False
+
+    # -- seeding and resets -------------------------------------------------------------
+
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        """Seed the next ``reset()`` (one generator for every race); returns the per-slot seeds."""
+        if seed is None:
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+        self._seed = seed
+        return [seed] * self.num_envs
+
+    def reset(self) -> np.ndarray:
+        if self._seed is not None or not self._has_reset:
+            self.np_random, _ = seeding.np_random(self._seed)
+        self._seed, self._has_reset = None, True
+        record_simulation_call()
+        sim = self.sim
+        sim.reset(self.np_random)
+        if self.spare_races:  # the spare races wait, out of the race, until slots are free
+            sim.retire_races(np.arange(self.n_races, sim.n_races))
+        self.slot_car = np.arange(self.num_envs)
+        self.car_running[:] = False
+        self.car_running[: self.num_envs] = True
+        self._obs[:] = sim.observe(np.arange(self.num_envs))
+        self.live[:] = True
+        self.step_live = self.live.copy()
+        self._ep_return[:] = 0.0
+        self._ep_len[:] = 0
+        self._race_t0[:] = time.perf_counter()
+        self._final = [{} for _ in range(sim.n_races)]
+        self.reset_infos = car_infos(sim, list(range(self.num_envs)))
+        self._reset_options()
+        return self._obs.copy()
+
+    # -- stepping -----------------------------------------------------------------------
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def _controls(self, actions: np.ndarray, live: np.ndarray) -> np.ndarray:
+        """SB3's (num_envs, action) array -> the simulation's (n, 4) controls (0 for cars
+        without a live slot)."""
+        if actions.shape != (self.num_envs, *self.action_space.shape):
+            raise ValueError(
+                f"RaceVecEnv: actions have shape {actions.shape}; expected {(self.num_envs, *self.action_space.shape)}"
+            )
+        batch = actions[live]
+        if self.discrete:
+            bad = (batch < 0) | (batch >= self.action_space.nvec)
+            if bad.any():
+                slot = int(np.flatnonzero(live)[np.flatnonzero(bad.any(axis=1))[0]])
+                raise ValueError(
+                    f"RaceVecEnv: action {actions[slot].tolist()} of slot {slot} is outside MultiDiscrete"
+                    f"({self.action_space.nvec.tolist()})"
+                )
+        else:
+            batch = np.asarray(batch, dtype=np.float64)
+            finite = np.isfinite(batch).all(axis=1)
+            if not finite.all():
+                slot = int(np.flatnonzero(live)[np.flatnonzero(~finite)[0]])
+                raise ValueError(f"RaceVecEnv: action of slot {slot} is not finite: {actions[slot].tolist()}")
+            batch = np.clip(batch, self._low, self._high)
+        controls = np.zeros((self.sim.n, 4))
+        controls[self.slot_car[live]] = action_controls(self.config.action_type, batch)
+        return controls
+
+    def step_wait(self):
+        if self._actions is None:
+            raise RuntimeError("RaceVecEnv: step_wait() without step_async()")
+        if not self._has_reset:
+            raise RuntimeError("RaceVecEnv: step before reset(); call reset() first")
+        actions, self._actions = self._actions, None
+        sim = self.sim
+        step_live = self.live.copy()
+        self.step_live = step_live
+        record_simulation_call()
+        events = sim.step(self._controls(actions, step_live))
+        cars = self.slot_car[step_live]  # the cars that acted, in slot order
+        observations = sim.observe(cars)  # their rows only: parked cars are not sensed
+        car_terminated = events.crashed[cars] | events.finished[cars]
+        car_truncated = ~car_terminated & (sim.race_steps[sim.race[cars]] >= self.config.max_steps)
+        rewards = np.zeros(self.num_envs)
+        rewards[step_live] = events.reward[cars]
+        self._ep_return += rewards
+        self._ep_len += step_live
+        obs = self._obs
+        obs[step_live] = observations
+        dones = ~step_live
+        infos: list[dict] = [{} if live else {"dead_slot": True} for live in step_live.tolist()]
+        car_ended = car_terminated | car_truncated
+        if car_ended.any():
+            ended_slots = np.flatnonzero(step_live)[car_ended]
+            ended_cars = cars[car_ended]
+            self._end_cars(ended_slots, ended_cars, car_terminated[car_ended], observations[car_ended], infos)
+            dones[ended_slots] = True
+            obs[ended_slots] = 0
+            self.live[ended_slots] = False
+            self.car_running[ended_cars] = False
+            races = np.unique(sim.race[ended_cars])
+            over = races[~np.logical_or.reduceat(self.car_running, self._race_starts)[races]]
+            if over.size:
+                self._report(over, ended_slots, ended_cars, infos)
+                if self.spare_races:
+                    sim.retire_races(over)  # else its truncated cars would coast on
+                else:
+                    self._restart(over, [np.arange(r * self.n_cars, (r + 1) * self.n_cars) for r in over.tolist()])
+            if self.spare_races:
+                self.slot_car[ended_slots] = -1
+        if self.spare_races:
+            self._start_spare_races()
+        return obs.copy(), rewards.astype(np.float32), dones, infos
+
+    def _end_cars(self, slots, cars, terminated, last_observations, infos) -> None:
+        now = time.perf_counter()
+        for slot, car, is_terminal, last, info in zip(slots.tolist(), cars.tolist(), terminated.tolist(),
+                                                      last_observations, car_infos(self.sim, cars.tolist())):
+            race, j = divmod(car, self.n_cars)
+            episode = {"r": float(self._ep_return[slot]), "l": int(self._ep_len[slot]), "t": now - self._race_t0[race]}
+            self._final[race][self.agents[j]] = dict(info, episode=episode, terminated=is_terminal)
+            info["episode"] = episode
+            info["terminal_observation"] = last.copy()
+            info["TimeLimit.truncated"] = not is_terminal
+            infos[slot] = info
+
+    def _report(self, races, ended_slots, ended_cars, infos) -> None:
+        """``env_episode`` of each race that is over: on the race's first slot (the slot of
+        its first car that ended this step, with slot recycling)."""
+        for race in races.tolist():
+            if self.spare_races:
+                slot = int(ended_slots[np.flatnonzero(self.sim.race[ended_cars] == race)[0]])
+            else:
+                slot = race * self.n_cars
+            finals = self._final[race]
+            infos[slot]["env_episode"] = {
+                "r": float(np.mean([f["episode"]["r"] for f in finals.values()])),
+                "l": int(self.sim.race_steps[race]),
+                "agent_infos": finals,
+            }
+            self._final[race] = {}
+
+    def _start_spare_races(self) -> None:
+        """Slot recycling: while ``n_cars`` slots are free and a race is idle, it starts in them."""
+        free = np.flatnonzero(self.slot_car < 0)
+        if len(free) < self.n_cars:
+            return
+        idle = np.flatnonzero(~np.logical_or.reduceat(self.car_running, self._race_starts))
+        count = min(len(free) // self.n_cars, len(idle))
+        if count:
+            self._restart(idle[:count], np.split(free[: count * self.n_cars], count))
+
+    def _restart(self, races: np.ndarray, slots: list[np.ndarray]) -> None:
+        """Start ``races`` anew, race ``races[i]``'s cars in ``slots[i]`` (car order)."""
+        sim = self.sim
+        sim.reset_races(races, self.np_random)
+        k = self.n_cars
+        new_obs = sim.observe((races[:, None] * k + np.arange(k)).ravel()).reshape(len(races), k, -1)
+        now = time.perf_counter()
+        for race, race_slots, race_obs in zip(races.tolist(), slots, new_obs):
+            race_cars = np.arange(race * k, (race + 1) * k)
+            self.slot_car[race_slots] = race_cars
+            self.car_running[race_cars] = True
+            self._obs[race_slots] = race_obs
+            self.live[race_slots] = True
+            self._ep_return[race_slots] = 0.0
+            self._ep_len[race_slots] = 0
+            self._race_t0[race] = now
+            for slot, info in zip(race_slots.tolist(), car_infos(sim, race_cars.tolist())):
+                self.reset_infos[slot] = info
+
+    # -- the rest of the VecEnv interface ------------------------------------------------
+
+    def close(self) -> None:
+        self.closed = True
+
+    def __enter__(self) -> "RaceVecEnv":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _get_indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        """One value per requested slot, read from the race_v0 env that describes every race
+        (its ``config``, spaces, ``render_mode``, ...)."""
+        return [getattr(self.prototype, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        raise AttributeError(f"RaceVecEnv: set_attr({attr_name!r}) is not supported (the races share one simulation)")
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        raise AttributeError(f"RaceVecEnv: env_method({method_name!r}) is not supported (the races share one simulation)")
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]

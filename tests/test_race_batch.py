@@ -1,0 +1,199 @@
+"""Races side by side in one simulation (RaceSimulation(n_races=R)) and the PPO VecEnv on it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from baselines.ppo.config import PPOConfig
+from baselines.ppo.race_vec_env import RaceVecEnv
+from baselines.ppo.train import load, make_vec_env, save, train_ppo
+from baselines.ppo.vec_env import ParallelEnvVecEnv
+from robo_arena import race_v0
+from robo_arena.envs.race.config import RaceConfig
+from robo_arena.envs.race.simulation import RaceSimulation
+from robo_arena.sim.parallel_env import simulation_calls
+
+LASERS = dict(track="circuit", sensors="lasers7", action_type="discrete", reward="progress", car_collisions=False)
+
+
+def _controls(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Random steering, mostly throttle: cars drive some way and then crash one by one."""
+    controls = np.zeros((n, 4))
+    controls[:, 0] = rng.uniform(-0.4, 0.4, n)
+    controls[:, 1] = rng.uniform(0.3, 1.0, n)
+    return controls
+
+
+def test_identically_driven_races_equal_a_lone_race():
+    """Three colliding 4-car races driven alike are three bit-identical copies of the lone race:
+    no car collides with, or senses, a car of another race (they sit on top of each other)."""
+    config = RaceConfig(n_cars=4, sensors="torcs", car_collisions=True, max_laps=1)
+    lone, batch = RaceSimulation(config), RaceSimulation(config, n_races=3)
+    lone.reset(np.random.default_rng(1))
+    batch.reset(np.random.default_rng(1))
+    rng = np.random.default_rng(0)
+    crashes = 0
+    for _ in range(400):
+        controls = _controls(rng, 4)
+        events_lone = lone.step(controls)
+        events_batch = batch.step(np.tile(controls, (3, 1)))
+        crashes += int(events_lone.crashed.sum())
+        assert np.array_equal(np.tile(lone.observe(), (3, 1)), batch.observe())
+        assert np.array_equal(np.tile(events_lone.reward, 3), events_batch.reward)
+        assert np.array_equal(np.tile(lone.race_positions(), 3), batch.race_positions())
+        assert np.array_equal(np.tile(lone.race_distance(), 3), batch.race_distance())
+        rows = np.flatnonzero(batch.alive)[::2]  # a subset's sensors equal the full call's rows
+        assert np.array_equal(batch.observe(rows), batch.observe()[rows])
+    assert crashes >= 2  # the comparison covered crashes
+    assert np.array_equal(batch.race_steps, [400, 400, 400])
+
+
+def test_reset_races_restarts_only_those_races():
+    config = RaceConfig(n_cars=2, sensors="lasers7", car_collisions=False)
+    batch, fresh = RaceSimulation(config, n_races=3), RaceSimulation(config)
+    batch.reset(np.random.default_rng(0))
+    fresh.reset(np.random.default_rng(0))
+    rng = np.random.default_rng(2)
+    for _ in range(60):
+        batch.step(_controls(rng, 6))
+    kept = {name: getattr(batch, name)[[0, 1, 4, 5]].copy() for name in ("position", "velocity", "net_distance", "alive")}
+    batch.reset_races([1], np.random.default_rng(5))
+    for name, before in kept.items():
+        assert np.array_equal(getattr(batch, name)[[0, 1, 4, 5]], before), name
+    assert np.array_equal(batch.position[2:4], fresh.position)
+    assert np.array_equal(batch.race_distance()[2:4], fresh.race_distance())
+    assert batch.alive[2:4].all() and not batch.crashed[2:4].any() and batch.lap[2:4].sum() == 0
+    assert batch.race_steps.tolist() == [60, 0, 60]
+    assert np.array_equal(batch.observe(np.array([5, 2, 3])), batch.observe()[[5, 2, 3]])  # lasers7 rows
+    with pytest.raises(ValueError, match=r"race indices must be in \[0, 3\)"):
+        batch.reset_races([3], np.random.default_rng(0))
+
+
+def test_batched_simulation_arguments_are_checked():
+    with pytest.raises(ValueError, match="n_races"):
+        RaceSimulation(RaceConfig(), n_races=0)
+    with pytest.raises(ValueError, match="one fixed track"):
+        RaceSimulation(RaceConfig(track="random"), n_races=2)
+    with pytest.raises(ValueError, match="at most 30 races"):
+        RaceSimulation(RaceConfig(n_cars=2, car_collisions=True), n_races=31)
+    RaceSimulation(RaceConfig(n_cars=2, car_collisions=False), n_races=31)  # ghost cars: any number
+
+
+def test_vec_env_with_one_race_matches_the_parallel_env_adapter():
+    """Slot for slot, step for step (crashes, waiting slots, race restarts): observations,
+    rewards, dones, live masks, terminal observations, truncation flags and episode summaries."""
+    kwargs = dict(LASERS, n_cars=8, max_steps=150)
+    batched, per_copy = RaceVecEnv(kwargs, n_races=1), ParallelEnvVecEnv([lambda: race_v0.parallel_env(**kwargs)])
+    batched.seed(5)
+    per_copy.seed(5)
+    assert np.array_equal(batched.reset(), per_copy.reset())
+    rng = np.random.default_rng(0)
+    ended = restarts = truncated = 0
+    for step in range(700):
+        actions = np.stack([rng.integers(3, size=8), rng.choice(3, p=[0.1, 0.8, 0.1], size=8)], axis=1)
+        if step < 150:  # the first race ends at the time limit: two cars stand on the grid till then
+            actions[6:] = 0
+        batched.step_async(actions)
+        per_copy.step_async(actions)
+        obs_a, rew_a, done_a, infos_a = batched.step_wait()
+        obs_b, rew_b, done_b, infos_b = per_copy.step_wait()
+        assert np.array_equal(obs_a, obs_b) and np.array_equal(rew_a, rew_b) and np.array_equal(done_a, done_b)
+        assert np.array_equal(batched.step_live, per_copy.step_live)
+        for info_a, info_b in zip(infos_a, infos_b):
+            if "terminal_observation" in info_b:
+                ended += 1
+                truncated += info_b["TimeLimit.truncated"]
+                assert info_a["TimeLimit.truncated"] == info_b["TimeLimit.truncated"]
+                assert np.array_equal(info_a["terminal_observation"], info_b["terminal_observation"])
+                assert {k: info_a["episode"][k] for k in "rl"} == {k: info_b["episode"][k] for k in "rl"}
+                for key in ("lap", "distance", "race_distance", "crashed", "finished", "clean_laps"):
+                    assert info_a[key] == info_b[key], key
+            if "env_episode" in info_b:
+                restarts += 1
+                a, b = info_a["env_episode"], info_b["env_episode"]
+                assert (a["r"], a["l"], sorted(a["agent_infos"])) == (b["r"], b["l"], sorted(b["agent_infos"]))
+            assert info_a.get("dead_slot") == info_b.get("dead_slot")
+    assert restarts >= 4 and ended >= 8 * restarts and 0 < truncated < ended  # crashes and time limits
+
+
+def test_vec_env_races_restart_alone_and_count_as_simulation_calls():
+    venv = RaceVecEnv(dict(LASERS, n_cars=2, max_steps=30), n_races=3)
+    venv.seed(0)
+    calls = simulation_calls()
+    venv.reset()
+    assert simulation_calls() == calls + 1
+    straight = np.tile([0, 1], (6, 1))
+    straight[2:4] = [2, 1]  # race 1 steers left: it crashes into the wall and restarts first
+    restarted = []
+    for _ in range(30):
+        venv.step_async(straight)
+        _, _, dones, infos = venv.step_wait()
+        restarted += [slot for slot, info in enumerate(infos) if "env_episode" in info]
+        if restarted:
+            break
+    assert restarted == [2]  # the first slot of race 1 carries the summary
+    assert venv.sim.race_steps[1] == 0 and venv.sim.race_steps[0] > 0
+    assert venv.live.all() and dones[2:4].all() and not dones[[0, 1, 4, 5]].any()
+    assert simulation_calls() > calls + 1
+    with pytest.raises(ValueError, match="outside MultiDiscrete"):
+        venv.step_async(np.full((6, 2), 3))
+        venv.step_wait()
+
+
+def test_batched_config_trains_reproducibly_and_is_refused_elsewhere(tmp_path):
+    config = PPOConfig(
+        env_kwargs=dict(n_cars=2, sensors="lasers7", action_type="discrete", car_collisions=False, max_steps=40),
+        n_envs=2, total_timesteps=512, n_steps=64, batch_size=64, n_epochs=2, seed=3, progress_bar=False,
+        batched=True,
+    )
+    (model_a, curve_a), (model_b, curve_b) = (train_ppo("race_v0", config) for _ in range(2))
+    weights_a, weights_b = model_a.policy.state_dict(), model_b.policy.state_dict()
+    assert all(torch.equal(weights_a[k], weights_b[k]) for k in weights_a)
+    assert curve_a.records and [r["mean_distance"] for r in curve_a.records] == [r["mean_distance"] for r in curve_b.records]
+    save(model_a, tmp_path / "batched.zip")
+    loaded = load(tmp_path / "batched.zip")
+    observation = np.zeros((1, 8), np.float32)
+    assert np.array_equal(loaded.predict(observation, deterministic=True)[0], model_a.predict(observation, deterministic=True)[0])
+    assert isinstance(make_vec_env("race_v0", config), RaceVecEnv)
+    with pytest.raises(ValueError, match="env='race_v0'"):
+        make_vec_env("rover_v0", config)
+    with pytest.raises(ValueError, match="render_mode must be None"):
+        RaceVecEnv(dict(render_mode="rgb_array"))
+    with pytest.raises(ValueError, match="PPOConfig.batched"):
+        PPOConfig(batched="yes")
+
+
+def test_spare_races_recycle_the_slots_of_ended_cars():
+    """With a spare race, the slots of crashed cars are handed to a new race as soon as there
+    are enough of them: every hand-over is a done=True followed by a grid start's observation,
+    every race episode is reported once, and more rows are live than without recycling."""
+    kwargs = dict(LASERS, n_cars=2, max_steps=200)
+    grid = RaceVecEnv(kwargs, n_races=1)
+    grid.seed(0)
+    first_obs = grid.reset()  # the two grid slots' first observations
+    live_fraction = {}
+    for spare in (0, 1):
+        venv = RaceVecEnv(kwargs, n_races=2, spare_races=spare)
+        venv.seed(0)
+        venv.reset()
+        rng = np.random.default_rng(1)
+        live_rows, reports, handovers = 0, 0, 0
+        for _ in range(600):
+            before = venv.slot_car.copy()
+            venv.step_async(np.stack([rng.integers(3, size=4), np.ones(4, int)], axis=1))
+            obs, _, dones, infos = venv.step_wait()
+            live_rows += int(venv.step_live.sum())
+            reports += sum("env_episode" in info for info in infos)
+            for slot in np.flatnonzero((venv.slot_car != before) & (venv.slot_car >= 0)):
+                handovers += 1
+                assert dones[slot]  # the slot's previous episode ended at or before this step
+                assert np.array_equal(obs[slot], first_obs[venv.slot_car[slot] % 2])
+        live_fraction[spare] = live_rows / (600 * 4)
+        if spare:
+            assert handovers >= 10 and reports >= 5
+            assert set(np.unique(venv.sim.race[venv.slot_car[venv.slot_car >= 0]])) <= {0, 1, 2}
+    assert live_fraction[1] > live_fraction[0]
+    with pytest.raises(ValueError, match="spare_races=-1"):
+        RaceVecEnv(kwargs, spare_races=-1)

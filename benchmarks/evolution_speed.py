@@ -12,14 +12,18 @@ race lasts ``--steps`` steps unless cars hit a wall.
   per race and step (what ``race_group`` does).
 * ``batched``: ``evaluate(batched=True)``: the 10 races stepped side by side, one controller
   call and one rangefinder call per step for all 80 cars (physics still per race).
+* ``shared``: ``RaceEvaluator(shared_space=True)``: the same with the 10 races in one
+  ``RaceSimulation(n_races=10)``, so the physics too is one call a step for all 80 cars.
 
-Prints genomes/s and agent-steps/s (medians of ``--repeats``) and checks that both paths
-return identical results.
+Prints genomes/s and agent-steps/s (medians of ``--repeats``) and checks that the three paths
+return identical results (``shared`` is identical while every race of a step needs the same
+physics sub-step count, i.e. no car above about 39 m/s; these cars stay far below).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import time
 
@@ -59,21 +63,28 @@ def main() -> None:
     genomes = genomes_that_drive(ev, args.genomes, np.random.default_rng(0)) if actions == "torcs" else \
         np.random.default_rng(0).normal(0, 0.5, (args.genomes, ev.n_params))
     ev.evaluate(genomes[: args.k], 0)  # warm-up: track sensing tables, imports
-    results, times = {}, {"single": [], "batched": []}
+    shared = dataclasses.replace(ev, shared_space=True)
+    results, times = {}, {"single": [], "batched": [], "shared": []}
     for _ in range(args.repeats):
         for name in times:
             start = time.perf_counter()
-            results[name] = ev.evaluate(genomes, 1, batched=name == "batched")
+            evaluator = shared if name == "shared" else ev
+            results[name] = evaluator.evaluate(genomes, 1, batched=name != "single")
             times[name].append(time.perf_counter() - start)
-    a, b = results["single"], results["batched"]
-    identical = all(np.array_equal(getattr(a, f), getattr(b, f)) for f in ("fitness", "criteria", "laps", "crashed"))
+    a = results["single"]
+    identical = all(
+        np.array_equal(getattr(a, f), getattr(results[name], f))
+        for name in ("batched", "shared") for f in ("fitness", "criteria", "laps", "crashed")
+    ) and all(a.agent_steps == results[name].agent_steps and a.env_steps == results[name].env_steps
+              for name in ("batched", "shared"))
     print(f"{args.genomes} genomes, k={args.k}, {args.genomes // args.k} races, {args.sensors}, "
           f"{a.agent_steps} agent-steps ({a.env_steps} race-steps), crashed {int(a.crashed.sum())}, "
           f"mean distance {a.fitness.mean():.0f} m; identical: {identical}")
     for name, ts in times.items():
         t = statistics.median(ts)
         print(f"{name:8s} {t:7.2f} s  {args.genomes / t:8.1f} genomes/s  {a.agent_steps / t:9.0f} agent-steps/s")
-    print(f"speed-up batched / single: {statistics.median(times['single']) / statistics.median(times['batched']):.2f}x")
+    for name in ("batched", "shared"):
+        print(f"speed-up {name} / single: {statistics.median(times['single']) / statistics.median(times[name]):.2f}x")
 
 
 if __name__ == "__main__":

@@ -113,7 +113,36 @@ def test_batched_equals_single_race_loop(sensors, actions):
     assert_same(ev.evaluate(g, 5, batched=True), ev.evaluate(g, 5, batched=False))
 
 
+def driving_genomes(ev: RaceEvaluator, n: int, seed: int) -> np.ndarray:
+    """Seed 000's 60-10-5 network set by hand to follow the track axis in 1st gear (hidden
+    neuron 0: 4 x angle - 2 x track position -> steering), plus noise: cars that drive."""
+    g = np.zeros(ev.n_params)
+    g[0], g[10] = 4.0, -2.0  # inputs 0 (angle) and 1 (track position) -> hidden 0
+    out = 61 * 10  # the (11, 5) output block
+    g[out + 3], g[out + 50 + 3] = 8.0, -4.0  # hidden 0 -> steer, steer bias
+    g[out + 50 + 0], g[out + 50 + 1], g[out + 50 + 4] = -0.85, -6.0, -0.92  # accelerator, brake, gear 1
+    return g + np.random.default_rng(seed).normal(0.0, 0.05, (n, ev.n_params))
+
+
+@pytest.mark.parametrize("sensors, actions, collisions", [("torcs", "torcs", True), ("lasers7", "discrete", False)])
+def test_shared_space_equals_race_by_race(sensors, actions, collisions):
+    """The races of a call in one RaceSimulation(n_races) give the same results as raced one
+    after the other: 7 genomes in races of 2 (the last of 1), colliding cars, crashes and the
+    stall rule ending races at different steps."""
+    ev = tiny(k=2, sensors=sensors, actions=actions, car_collisions=collisions, max_steps=300)
+    g = driving_genomes(ev, 7, seed=1) if actions == "torcs" else genomes(ev, 7, seed=1, std=0.5)
+    shared = RaceEvaluator.from_dict({**ev.to_dict(), "shared_space": True})
+    assert shared.shared_space
+    single, together = ev.evaluate(g, 5, batched=False), shared.evaluate(g, 5)
+    assert_same(single, together)
+    races = [ev.race_group(g[i:i + 2], 5, i // 2) for i in range(0, 7, 2)]
+    assert len({race.env_steps for race in races}) > 1  # the races ended at different steps
+    assert single.crashed.any() and single.fitness.max() > 20
+
+
 def test_bad_input():
+    with pytest.raises(ValueError, match="shared_space"):
+        RaceEvaluator(shared_space="yes")
     with pytest.raises(ValueError, match="k=3"):
         RaceEvaluator(k=3)
     with pytest.raises(ValueError, match="actions"):

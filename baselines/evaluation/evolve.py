@@ -63,6 +63,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--max-minutes", type=float, default=None,
                    help="stop after the generation that passes this wall-clock budget (rerun to continue)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--shared-space", action="store_true",
+                   help="race a generation's races in one simulation (faster; identical while no car passes ~39 m/s)")
     return p.parse_args(argv)
 
 
@@ -73,7 +75,7 @@ def build(args: argparse.Namespace):
     hidden = tuple(preset["hidden"] if args.hidden is None else args.hidden)
     evaluator = RaceEvaluator(track=args.track, k=args.k, sensors=preset["sensors"], actions=preset["actions"],
                               crash=args.crash, car_collisions=collisions, max_steps=args.max_steps,
-                              max_laps=args.max_laps, hidden=hidden)
+                              max_laps=args.max_laps, hidden=hidden, shared_space=args.shared_space)
     pop = preset["pop"] if args.pop is None else args.pop
     rng = np.random.default_rng(args.seed)
     if args.algo.startswith("rankga"):

@@ -26,6 +26,14 @@ PettingZoo dicts). :func:`race_group` is the single-race path a harness can wrap
 side by side and runs the controller once per step for all cars of all races. Both give
 bit-identical results: each race's generator comes only from ``(seed, group index)`` and each
 genome's network output depends only on its own row.
+
+``RaceEvaluator(shared_space=True)`` (opt-in) also puts the physics of those races into one
+``RaceSimulation(n_races=...)`` (the races of k cars; a smaller last race runs on its own):
+about 3x the genomes per second of the race-by-race path at k = 8
+(``benchmarks/evolution_speed.py``). Its results equal the other paths' as long as every race
+of a step needs the same physics sub-step count (no car above about 39 m/s), and as long as
+the races draw nothing at reset (grid start, no sensor noise): the shared simulation has one
+generator, seeded from its first race's ``(seed, group index)``.
 """
 
 from __future__ import annotations
@@ -103,6 +111,9 @@ class RaceEvaluator:
         crash, car_collisions, max_damage, max_steps, max_laps, start, control_hz: race_v0's.
         hidden, activation: the FeedForward controller (inputs and outputs follow from
             ``sensors`` and ``actions``).
+        stall_steps, stall_distance: a race ends when no car gained ``stall_distance`` m in
+            ``stall_steps`` steps (0: never).
+        shared_space: race a call's races of k cars in one simulation (see the module docstring).
     """
 
     track: str = "circuit"
@@ -121,6 +132,7 @@ class RaceEvaluator:
     sensor_noise: float = field(default=0.0)
     stall_steps: int = 100  # end a race when no car gained stall_distance in this many steps (0: never)
     stall_distance: float = 1.0  # m
+    shared_space: bool = False  # batched races in one RaceSimulation (one physics call a step)
 
     def __post_init__(self) -> None:
         if self.k not in ALLOWED_K:
@@ -132,6 +144,8 @@ class RaceEvaluator:
         if self.track == "random":
             raise ValueError("RaceEvaluator: track='random' has no fixed race length; use 'circuit' or 'oval'")
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        if not isinstance(self.shared_space, bool):
+            raise ValueError(f"RaceEvaluator: shared_space must be True or False, got {self.shared_space!r}")
         if isinstance(self.stall_steps, bool) or not isinstance(self.stall_steps, int) or self.stall_steps < 0:
             raise ValueError(f"RaceEvaluator: stall_steps must be an int >= 0, got {self.stall_steps!r}")
         self.race_config(self.k)  # validates every race_v0 argument
@@ -222,6 +236,8 @@ class RaceEvaluator:
 
     def _run_races(self, blocks: list[np.ndarray], seed: int, indices: list[int]) -> list[CarResult]:
         """Step every race of ``blocks`` side by side; one controller call per step for all cars."""
+        if self.shared_space and len(blocks) > 1:
+            return self._run_shared(blocks, seed, indices)
         controller = self.controller()
         genomes = np.concatenate(blocks)
         params = controller.from_genomes(genomes)
@@ -252,25 +268,91 @@ class RaceEvaluator:
                 start += n
         return [self._car_result(sim, agent_steps[offsets[i]:offsets[i + 1]]) for i, sim in enumerate(sims)]
 
-    def _stalled(self, sim: RaceSimulation, checkpoint: list, i: int) -> bool:
-        """True when no racing car gained ``stall_distance`` since the last check (seed 000's stuck car)."""
-        distance = sim.distance()
-        gain = (distance - checkpoint[i])[sim.alive]
+    def _run_shared(self, blocks: list[np.ndarray], seed: int, indices: list[int]) -> list[CarResult]:
+        """:meth:`_run_races` with the races of k cars in one ``RaceSimulation(n_races=...)``
+        (a smaller last race runs in its own); the same rules, race by race."""
+        controller = self.controller()
+        params = controller.from_genomes(np.concatenate(blocks))
+        full = [i for i, block in enumerate(blocks) if len(block) == self.k]  # consecutive from 0
+        units = []  # (simulation, its blocks); in block order, so cars stack as the genomes do
+        if full:
+            units.append((RaceSimulation(self.race_config(self.k), n_races=len(full)), full))
+        units += [(RaceSimulation(self.race_config(len(blocks[i]))), [i]) for i in range(len(full), len(blocks))]
+        for sim, members in units:
+            sim.reset(np.random.default_rng(np.random.SeedSequence([int(seed), int(indices[members[0]])])))
+        # block i -> (its simulation, its rows in that simulation, its rows among all cars)
+        where, start = [], 0
+        for sim, members in units:
+            for j, i in enumerate(members):
+                n = len(blocks[i])
+                where.append((sim, np.arange(j * self.k, j * self.k + n), np.arange(start, start + n)))
+                start += n
+        agent_steps = np.zeros(start, np.int64)
+        race_steps = np.zeros(len(blocks), np.int64)
+        running = np.ones(len(blocks), bool)
+        checkpoint = [sim.distance()[local].copy() for sim, local, _ in where]
+        for step in range(self.max_steps):  # capped: a race ends at max_steps
+            for i in np.flatnonzero(running).tolist():
+                sim, local, _ = where[i]
+                stalled = self.stall_steps and step and step % self.stall_steps == 0 and self._stalled_rows(sim, local, checkpoint, i)
+                if stalled:  # its cars stop where they are, as in the race-by-race path
+                    sim.retire_races([local[0] // self.k])
+                if stalled or not sim.alive[local].any():
+                    running[i] = False
+            if not running.any():
+                break
+            live = np.flatnonzero(running)
+            rows = np.concatenate([where[i][2] for i in live])
+            obs = np.concatenate([  # one sensor call per simulation, for its running races' cars
+                sim.observe(np.concatenate([where[i][1] for i in members if running[i]]))
+                for sim, members in units if running[members].any()
+            ]).astype(np.float64)
+            outputs, _ = controller.act(_take(params, rows), obs[:, None, :])
+            controls = np.zeros((start, 4))
+            controls[rows] = self.controls(outputs[:, 0])
+            for sim, members in units:
+                if not running[members].any():
+                    continue
+                sim_controls = np.zeros((sim.n, 4))
+                for i in members:
+                    if running[i]:
+                        _, local, cars = where[i]
+                        agent_steps[cars] += sim.alive[local]
+                        sim_controls[local] = controls[cars]
+                sim.step(sim_controls)
+            race_steps[running] += 1
+        return [
+            self._car_result(sim, agent_steps[cars], local, int(race_steps[i]))
+            for i, (sim, local, cars) in enumerate(where)
+        ]
+
+    def _stalled_rows(self, sim: RaceSimulation, rows, checkpoint: list, i: int) -> bool:
+        """:meth:`_stalled` for the cars ``rows`` of ``sim`` (one race of a shared simulation)."""
+        distance = sim.distance()[rows]
+        gain = (distance - checkpoint[i])[sim.alive[rows]]
         checkpoint[i] = distance.copy()
         return bool(gain.size == 0 or gain.max() < self.stall_distance)
+
+    def _stalled(self, sim: RaceSimulation, checkpoint: list, i: int) -> bool:
+        """True when no racing car gained ``stall_distance`` since the last check (seed 000's stuck car)."""
+        return self._stalled_rows(sim, slice(None), checkpoint, i)
 
     def _observe(self, sims: list[RaceSimulation]) -> np.ndarray:
         """(cars, n_in) float64 observations of all cars of ``sims``, as each ``sim.observe()``."""
         return observe_races(sims).astype(np.float64)
 
-    def _car_result(self, sim: RaceSimulation, agent_steps: np.ndarray) -> CarResult:
+    def _car_result(self, sim: RaceSimulation, agent_steps: np.ndarray, rows: np.ndarray | None = None,
+                    env_steps: int | None = None) -> CarResult:
+        """The cars ``rows`` of ``sim`` (default all), raced for ``env_steps`` (default ``sim.steps``)."""
+        rows = slice(None) if rows is None else rows
         race_length = self.max_laps * sim.track.length
         duration = self.max_steps * sim.dt
-        time = np.where(sim.finished, agent_steps * sim.dt, duration)  # s from the start signal
+        finished = sim.finished[rows].copy()
+        time = np.where(finished, agent_steps * sim.dt, duration)  # s from the start signal
         return CarResult(
-            distance=np.minimum(sim.race_distance(), race_length), time=time, laps=sim.lap.copy(),
-            clean_laps=sim.clean_laps.copy(), crashed=sim.crashed.copy(), finished=sim.finished.copy(),
-            agent_steps=agent_steps.copy(), env_steps=int(sim.steps),
+            distance=np.minimum(sim.race_distance()[rows], race_length), time=time, laps=sim.lap[rows].copy(),
+            clean_laps=sim.clean_laps[rows].copy(), crashed=sim.crashed[rows].copy(), finished=finished,
+            agent_steps=agent_steps.copy(), env_steps=int(sim.steps if env_steps is None else env_steps),
         )
 
 

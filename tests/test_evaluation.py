@@ -140,6 +140,20 @@ def test_shared_space_equals_race_by_race(sensors, actions, collisions):
     assert single.crashed.any() and single.fitness.max() > 20
 
 
+def test_shared_space_stops_a_stalled_race_where_it_is():
+    """A race that the stall rule ends while its cars still roll stops there, although its
+    simulation goes on stepping the other races (races 0 and 2 are slow and stall at step 20
+    with the cars moving; races 1 and 3 accelerate harder and drive on into the hairpin)."""
+    ev = tiny(k=2, car_collisions=False, max_steps=300, stall_distance=2.0)
+    g = driving_genomes(ev, 7, seed=1)
+    g = g[0] + (g - g[0]) * 0.2  # less noise: every car follows the axis
+    g[[2, 3, 6], 61 * 10 + 50] = 1.0  # the accelerator's bias: sigmoid(1) = 0.73 instead of 0.3
+    single = ev.evaluate(g, 5, batched=False)
+    assert [ev.race_group(g[i:i + 2], 5, i // 2).env_steps for i in (0, 4)] == [20, 20]
+    assert single.fitness[[2, 3, 6]].min() > 90 and single.fitness[[0, 1, 4, 5]].max() < 0
+    assert_same(single, RaceEvaluator.from_dict({**ev.to_dict(), "shared_space": True}).evaluate(g, 5))
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match="shared_space"):
         RaceEvaluator(shared_space="yes")

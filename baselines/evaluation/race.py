@@ -50,7 +50,7 @@ from baselines.controllers import (
     race_torcs_actions,
 )
 from robo_arena.envs.race.config import RaceConfig
-from robo_arena.envs.race.env import DISCRETE_BRAKE, DISCRETE_STEER, DISCRETE_THROTTLE
+from robo_arena.envs.race.env import action_controls
 from robo_arena.envs.race.sensors import OBSERVATION_SIZE
 from robo_arena.envs.race.simulation import RaceSimulation, observe_races
 
@@ -190,10 +190,7 @@ class RaceEvaluator:
         elif self.actions == "continuous":
             controls[:, :3] = race_continuous_actions(outputs)
         else:
-            index = race_discrete_actions(outputs)
-            controls[:, 0] = DISCRETE_STEER[index[:, 0]]
-            controls[:, 1] = DISCRETE_THROTTLE[index[:, 1]]
-            controls[:, 2] = DISCRETE_BRAKE[index[:, 1]]
+            controls[:] = action_controls("discrete", race_discrete_actions(outputs))
         return controls
 
     # --------------------------------------------------------------- evaluate
@@ -235,90 +232,60 @@ class RaceEvaluator:
         )
 
     def _run_races(self, blocks: list[np.ndarray], seed: int, indices: list[int]) -> list[CarResult]:
-        """Step every race of ``blocks`` side by side; one controller call per step for all cars."""
-        if self.shared_space and len(blocks) > 1:
-            return self._run_shared(blocks, seed, indices)
-        controller = self.controller()
-        genomes = np.concatenate(blocks)
-        params = controller.from_genomes(genomes)
-        offsets = np.cumsum([0] + [len(b) for b in blocks])
-        sims = []
-        for block, index in zip(blocks, indices):
-            sim = RaceSimulation(self.race_config(len(block)))
-            sim.reset(np.random.default_rng(np.random.SeedSequence([int(seed), int(index)])))
-            sims.append(sim)
-        agent_steps = np.zeros(len(genomes), np.int64)
-        running = list(range(len(sims)))
-        checkpoint = [sim.distance().copy() for sim in sims]  # distances at the last stall check
-        for step in range(self.max_steps):  # capped: a race ends at max_steps
-            if self.stall_steps and step and step % self.stall_steps == 0:
-                running = [i for i in running if not self._stalled(sims[i], checkpoint, i)]
-            running = [i for i in running if sims[i].alive.any()]
-            if not running:
-                break
-            obs = self._observe([sims[i] for i in running])
-            rows = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i in running])
-            outputs, _ = controller.act(_take(params, rows), obs[:, None, :])
-            controls = self.controls(outputs[:, 0])
-            start = 0
-            for i in running:
-                n = offsets[i + 1] - offsets[i]
-                agent_steps[offsets[i]:offsets[i + 1]] += sims[i].alive
-                sims[i].step(controls[start:start + n])
-                start += n
-        return [self._car_result(sim, agent_steps[offsets[i]:offsets[i + 1]]) for i, sim in enumerate(sims)]
+        """Step every race of ``blocks`` side by side; one controller call per step for all cars.
 
-    def _run_shared(self, blocks: list[np.ndarray], seed: int, indices: list[int]) -> list[CarResult]:
-        """:meth:`_run_races` with the races of k cars in one ``RaceSimulation(n_races=...)``
-        (a smaller last race runs in its own); the same rules, race by race."""
+        Each race has its own ``RaceSimulation``; with ``shared_space`` the races of k cars
+        share one (``n_races=...``) and a smaller last race has its own. The rules (stall,
+        crashes, step counts) apply race by race either way.
+        """
         controller = self.controller()
         params = controller.from_genomes(np.concatenate(blocks))
-        full = [i for i, block in enumerate(blocks) if len(block) == self.k]  # consecutive from 0
-        units = []  # (simulation, its blocks); in block order, so cars stack as the genomes do
-        if full:
-            units.append((RaceSimulation(self.race_config(self.k), n_races=len(full)), full))
-        units += [(RaceSimulation(self.race_config(len(blocks[i]))), [i]) for i in range(len(full), len(blocks))]
-        for sim, members in units:
+        full = sum(len(block) == self.k for block in blocks) if self.shared_space else 0  # consecutive from 0
+        groups = ([list(range(full))] if full else []) + [[i] for i in range(full, len(blocks))]
+        units = []  # (simulation, its races' block indices), in block order: cars stack as the genomes do
+        for members in groups:
+            sim = RaceSimulation(self.race_config(len(blocks[members[0]])), n_races=len(members))
             sim.reset(np.random.default_rng(np.random.SeedSequence([int(seed), int(indices[members[0]])])))
+            units.append((sim, members))
         # block i -> (its simulation, its rows in that simulation, its rows among all cars)
-        where, start = [], 0
+        where, n_cars = [], 0
         for sim, members in units:
             for j, i in enumerate(members):
                 n = len(blocks[i])
-                where.append((sim, np.arange(j * self.k, j * self.k + n), np.arange(start, start + n)))
-                start += n
-        agent_steps = np.zeros(start, np.int64)
+                where.append((sim, np.arange(j * self.k, j * self.k + n), np.arange(n_cars, n_cars + n)))
+                n_cars += n
+        agent_steps = np.zeros(n_cars, np.int64)
         race_steps = np.zeros(len(blocks), np.int64)
         running = np.ones(len(blocks), bool)
-        checkpoint = [sim.distance()[local].copy() for sim, local, _ in where]
+        checkpoint = [sim.distance()[local].copy() for sim, local, _ in where]  # distances at the last stall check
         for step in range(self.max_steps):  # capped: a race ends at max_steps
             for i in np.flatnonzero(running).tolist():
                 sim, local, _ = where[i]
-                stalled = self.stall_steps and step and step % self.stall_steps == 0 and self._stalled_rows(sim, local, checkpoint, i)
-                if stalled:  # its cars stop where they are, as in the race-by-race path
+                stalled = bool(self.stall_steps and step and step % self.stall_steps == 0
+                               and self._stalled(sim, local, checkpoint, i))
+                if stalled:  # its cars stop where they are
                     sim.retire_races([local[0] // self.k])
                 if stalled or not sim.alive[local].any():
                     running[i] = False
             if not running.any():
                 break
-            live = np.flatnonzero(running)
-            rows = np.concatenate([where[i][2] for i in live])
-            obs = np.concatenate([  # one sensor call per simulation, for its running races' cars
-                sim.observe(np.concatenate([where[i][1] for i in members if running[i]]))
-                for sim, members in units if running[members].any()
-            ]).astype(np.float64)
+            live_units = [(sim, [i for i in members if running[i]]) for sim, members in units if running[members].any()]
+            if all(sim.n_races == 1 for sim, _ in live_units):  # one sensor call for every race
+                obs = self._observe([sim for sim, _ in live_units])
+            else:  # one sensor call per simulation, for its running races' cars
+                obs = np.concatenate([
+                    sim.observe(np.concatenate([where[i][1] for i in live])) for sim, live in live_units
+                ]).astype(np.float64)
+            rows = np.concatenate([where[i][2] for i in np.flatnonzero(running)])
             outputs, _ = controller.act(_take(params, rows), obs[:, None, :])
-            controls = np.zeros((start, 4))
+            controls = np.zeros((n_cars, 4))
             controls[rows] = self.controls(outputs[:, 0])
-            for sim, members in units:
-                if not running[members].any():
-                    continue
+            for sim, live in live_units:
                 sim_controls = np.zeros((sim.n, 4))
-                for i in members:
-                    if running[i]:
-                        _, local, cars = where[i]
-                        agent_steps[cars] += sim.alive[local]
-                        sim_controls[local] = controls[cars]
+                for i in live:
+                    _, local, cars = where[i]
+                    agent_steps[cars] += sim.alive[local]
+                    sim_controls[local] = controls[cars]
                 sim.step(sim_controls)
             race_steps[running] += 1
         return [
@@ -326,25 +293,20 @@ class RaceEvaluator:
             for i, (sim, local, cars) in enumerate(where)
         ]
 
-    def _stalled_rows(self, sim: RaceSimulation, rows, checkpoint: list, i: int) -> bool:
-        """:meth:`_stalled` for the cars ``rows`` of ``sim`` (one race of a shared simulation)."""
+    def _stalled(self, sim: RaceSimulation, rows: np.ndarray, checkpoint: list, i: int) -> bool:
+        """True when no racing car of ``rows`` gained ``stall_distance`` since the last check
+        (seed 000's stuck car)."""
         distance = sim.distance()[rows]
         gain = (distance - checkpoint[i])[sim.alive[rows]]
         checkpoint[i] = distance.copy()
         return bool(gain.size == 0 or gain.max() < self.stall_distance)
 
-    def _stalled(self, sim: RaceSimulation, checkpoint: list, i: int) -> bool:
-        """True when no racing car gained ``stall_distance`` since the last check (seed 000's stuck car)."""
-        return self._stalled_rows(sim, slice(None), checkpoint, i)
-
     def _observe(self, sims: list[RaceSimulation]) -> np.ndarray:
         """(cars, n_in) float64 observations of all cars of ``sims``, as each ``sim.observe()``."""
         return observe_races(sims).astype(np.float64)
 
-    def _car_result(self, sim: RaceSimulation, agent_steps: np.ndarray, rows: np.ndarray | None = None,
-                    env_steps: int | None = None) -> CarResult:
-        """The cars ``rows`` of ``sim`` (default all), raced for ``env_steps`` (default ``sim.steps``)."""
-        rows = slice(None) if rows is None else rows
+    def _car_result(self, sim: RaceSimulation, agent_steps: np.ndarray, rows: np.ndarray, env_steps: int) -> CarResult:
+        """The cars ``rows`` of ``sim`` (one race), raced for ``env_steps`` control steps."""
         race_length = self.max_laps * sim.track.length
         duration = self.max_steps * sim.dt
         finished = sim.finished[rows].copy()
@@ -352,7 +314,7 @@ class RaceEvaluator:
         return CarResult(
             distance=np.minimum(sim.race_distance()[rows], race_length), time=time, laps=sim.lap[rows].copy(),
             clean_laps=sim.clean_laps[rows].copy(), crashed=sim.crashed[rows].copy(), finished=finished,
-            agent_steps=agent_steps.copy(), env_steps=int(sim.steps if env_steps is None else env_steps),
+            agent_steps=agent_steps.copy(), env_steps=env_steps,
         )
 
 

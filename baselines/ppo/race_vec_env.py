@@ -262,19 +262,17 @@ class RaceVecEnv(VecEnv):
         sim = self.sim
         sim.reset_races(races, self.np_random)
         k = self.n_cars
-        new_obs = sim.observe((races[:, None] * k + np.arange(k)).ravel()).reshape(len(races), k, -1)
-        now = time.perf_counter()
-        for race, race_slots, race_obs in zip(races.tolist(), slots, new_obs):
-            race_cars = np.arange(race * k, (race + 1) * k)
-            self.slot_car[race_slots] = race_cars
-            self.car_running[race_cars] = True
-            self._obs[race_slots] = race_obs
-            self.live[race_slots] = True
-            self._ep_return[race_slots] = 0.0
-            self._ep_len[race_slots] = 0
-            self._race_t0[race] = now
-            for slot, info in zip(race_slots.tolist(), car_infos(sim, race_cars.tolist())):
-                self.reset_infos[slot] = info
+        cars = (races[:, None] * k + np.arange(k)).ravel()  # race after race, car order
+        new_slots = np.concatenate(slots)
+        self.slot_car[new_slots] = cars
+        self.car_running[cars] = True
+        self._obs[new_slots] = sim.observe(cars)
+        self.live[new_slots] = True
+        self._ep_return[new_slots] = 0.0
+        self._ep_len[new_slots] = 0
+        self._race_t0[races] = time.perf_counter()
+        for slot, info in zip(new_slots.tolist(), car_infos(sim, cars.tolist())):
+            self.reset_infos[slot] = info
 
     # -- the rest of the VecEnv interface ------------------------------------------------
 
@@ -286,13 +284,6 @@ class RaceVecEnv(VecEnv):
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-    def _get_indices(self, indices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         """One value per requested slot, read from the race_v0 env that describes every race

@@ -47,9 +47,6 @@ def record_simulation_call() -> None:
     _calls_in_process += 1
 
 
-_count_call = record_simulation_call
-
-
 class SimulationEnv(ParallelEnv):
     """Base of the environments' PettingZoo adapters (see the module docstring)."""
 
@@ -78,14 +75,14 @@ class SimulationEnv(ParallelEnv):
         if seed is not None or not self._has_reset:
             self.np_random, _ = seeding.np_random(seed)
         self._has_reset = True
-        _count_call()
+        record_simulation_call()
 
     def _check_can_step(self) -> None:
         if not self._has_reset:
             raise RuntimeError(f"{self._name}: step() called before reset(); call env.reset(seed=...) first")
         if not self.agents:
             raise RuntimeError(f"{self._name}: step() called after the episode ended; call reset() first")
-        _count_call()
+        record_simulation_call()
 
     def _start_episode(self) -> tuple[dict, dict]:
         """After the simulation's reset: every agent is live; returns ``reset()``'s observations and infos."""

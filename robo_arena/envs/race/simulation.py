@@ -129,7 +129,7 @@ class RaceSimulation:
 
         Their cars return to the start at rest and racing, with laps, damage and distances
         cleared; ``race_steps`` of those races restarts at 0. ``rng`` draws what a reset
-        draws (the phase of a spread start), race by race in the order given.
+        draws (the phase of a spread start), race by race in increasing race order.
         """
         races = np.unique(np.asarray(races, dtype=np.intp))
         if races.size and (races[0] < 0 or races[-1] >= self.n_races):
@@ -447,4 +447,3 @@ def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) ->
         angle, stack(lambda sim: sim.projection.track_pos), ranges, forward, lateral,
         stack(lambda sim: sim.gear), opponents, config.sensor_noise, first.rng,
     )
-

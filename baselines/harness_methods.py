@@ -17,7 +17,10 @@ score the metres they drive to reach the pole car's start.
 * ``rankga-seed000``: seed 000's RankGA (80 individuals, 8 cars per race), torcs sensors,
   manual gearbox, the 60-10-5 network; ranked by distance, then time. ``rankga-seed000-k1``,
   ``-k2``, ``-k4``, ``-k16``: the same with 1, 2, 4, 16 cars per race (seed 000 Table 4, on
-  ``race-cars-per-race-v0``).
+  ``race-cars-per-race-v0``). ``rankga-seed000-centred``: the same with re-centred network
+  inputs (``inputs="centred"`` of :mod:`baselines.controllers.inputs`: rangefinders, speed and
+  opponent sensors moved to where a sigmoid network responds to them; the variant that laps
+  ``circuit``, see ``docs/baselines/evolution.md``).
 * ``ga-seed004`` (hunt-v0): seed 004's GA evolving the predator's recurrent network against the
   BBR prey (a population of 20 instead of 100, 2 epochs per genome instead of 4, to fit a
   laptop budget); its best genome is what the monitor evaluates. On ``evade-v0`` the same GA
@@ -52,6 +55,7 @@ from baselines.controllers import (
     race_discrete_actions,
     race_torcs_actions,
 )
+from baselines.controllers.inputs import race_inputs
 from baselines.evolution import GA, RankGA
 
 STALL_STEPS = 100  # control steps (5 s) ...
@@ -66,6 +70,7 @@ class _Setup:
     hidden: tuple
     n_outputs: int
     cars_per_race: int
+    inputs: str = "unit"  # baselines.controllers.inputs.race_inputs: "unit" or "centred"
 
 
 class NeuroEvolutionMethod:
@@ -109,7 +114,8 @@ class NeuroEvolutionMethod:
         steps = 0
         best_at_check, check = 0.0, 0
         while env.agents:
-            obs = np.stack([observations[agent] for agent in agents])[:, None, :]
+            obs = race_inputs(np.stack([observations[agent] for agent in agents]), self.setup.sensors,
+                              self.setup.inputs)[:, None, :]
             outputs, _ = network.act(params, obs, None)
             actions = self._adapter(outputs[:, 0, :])
             if len(group) < k:
@@ -147,10 +153,16 @@ def ga_seed003_c5() -> NeuroEvolutionMethod:
     return ga_seed003(5)
 
 
-def rankga_seed000(cars_per_race: int = 8) -> NeuroEvolutionMethod:
-    setup = _Setup("torcs", "continuous", "manual", (10,), 5, cars_per_race)
+def rankga_seed000(cars_per_race: int = 8, inputs: str = "unit") -> NeuroEvolutionMethod:
+    setup = _Setup("torcs", "continuous", "manual", (10,), 5, cars_per_race, inputs)
     name = "rankga-seed000" if cars_per_race == 8 else f"rankga-seed000-k{cars_per_race}"
+    name += "" if inputs == "unit" else f"-{inputs}"
     return NeuroEvolutionMethod(name, setup, lambda n, rng: RankGA(n, rng), race_torcs_actions, criteria=True)
+
+
+def rankga_seed000_centred() -> NeuroEvolutionMethod:
+    """Seed 000's RankGA with re-centred network inputs (:mod:`baselines.controllers.inputs`)."""
+    return rankga_seed000(8, inputs="centred")
 
 
 def rankga_seed000_k1() -> NeuroEvolutionMethod:

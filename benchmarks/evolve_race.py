@@ -1,7 +1,11 @@
 """Try to evolve a race driver on `circuit`: RankGA (seed 000) and the GA seed-003 preset.
 
 Run: ``python benchmarks/evolve_race.py [--algos rankga ga-seed003] [--minutes 9] [--seeds 0]
-[--out runs/evolve_race]``
+[--generations N] [--inputs unit|centred] [--shared-space] [--out runs/evolve_race]``
+
+Seed 000's RankGA laps `circuit` with re-centred network inputs (``docs/baselines/evolution.md``):
+``python benchmarks/evolve_race.py --algos rankga --inputs centred --shared-space --seeds 0 1 2 3 4
+--generations 200 --minutes 15``.
 
 Each (algo, seed) runs ``python -m baselines.evaluation.evolve`` in-process with a wall-clock
 budget (it stops after the generation that passes it; rerunning continues from the
@@ -19,6 +23,7 @@ lasers7, discrete actions. Races: 2 laps or 1200 steps (60 s), a race ends when 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 from pathlib import Path
 
@@ -31,23 +36,35 @@ def main() -> None:
     p.add_argument("--seeds", type=int, nargs="+", default=[0])
     p.add_argument("--minutes", type=float, default=9.0, help="wall-clock budget per run")
     p.add_argument("--generations", type=int, default=10000, help="upper bound on generations")
+    p.add_argument("--inputs", choices=("unit", "centred"), default="unit", help="network inputs (evolve --inputs)")
+    p.add_argument("--shared-space", action="store_true", help="a generation's races in one simulation (faster)")
     p.add_argument("--executor", default="serial")
     p.add_argument("--out", type=Path, default=Path("runs/evolve_race"))
     args = p.parse_args()
     rows = []
     for algo in args.algos:
         for seed in args.seeds:
-            out = args.out / f"{algo}__{seed}"
+            out = args.out / f"{algo}__{args.inputs}__{seed}"
             evolve.main(["--algo", algo, "--track", "circuit", "--k", "8", "--seed", str(seed),
                          "--generations", str(args.generations), "--max-minutes", str(args.minutes),
                          "--max-steps", "1200", "--max-laps", "2", "--executor", args.executor,
-                         "--out", str(out), "--no-progress"])
-            rows.append(json.loads((out / "summary.json").read_text()))
-    print("| algo | seed | generations | genomes evaluated | best fitness (m) | max laps | clean lap? | wall s |")
-    print("|---|---|---|---|---|---|---|---|")
+                         "--inputs", args.inputs, "--out", str(out), "--no-progress"]
+                        + (["--shared-space"] if args.shared_space else []))
+            summary = json.loads((out / "summary.json").read_text())
+            with open(out / "curve.csv") as fh:
+                curve = list(csv.DictReader(fh))
+            lapped = [row for row in curve if int(row["max_clean_laps"]) >= 1]
+            summary["first_lap"] = (int(lapped[0]["generation"]), int(lapped[0]["evaluations"]),
+                                    int(lapped[0]["agent_steps"])) if lapped else None
+            summary["lap_generations"] = len(lapped)
+            rows.append(summary)
+    print("| algo | inputs | seed | generations | genomes evaluated | best fitness (m) | first clean lap: "
+          "generation, genomes, agent-steps | generations with a clean lap | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['algo']} | {r['seed']} | {r['generations']} | {r['evaluations']} | {r['best_fitness']:.1f} | "
-              f"{r['max_laps']} | {'yes' if r['max_clean_laps'] >= 1 else 'no'} | {r['wall_s_this_session']:.0f} |")
+        first = "none" if r["first_lap"] is None else ", ".join(f"{v:,}" for v in r["first_lap"])
+        print(f"| {r['algo']} | {r['evaluator']['inputs']} | {r['seed']} | {r['generations']} | {r['evaluations']:,} | "
+              f"{r['best_fitness']:.1f} | {first} | {r['lap_generations']} | {r['wall_s_this_session']:.0f} |")
 
 
 if __name__ == "__main__":

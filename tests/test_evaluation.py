@@ -242,6 +242,8 @@ def test_corrupt_or_foreign_checkpoint_raises(tmp_path):
         run_evolution(make(), ev, 2, seed=1, checkpoint_dir=tmp_path, progress=False)
     with pytest.raises(ValueError, match="another run"):
         run_evolution(make(), tiny(max_steps=61), 2, seed=0, checkpoint_dir=tmp_path, progress=False)
+    with pytest.raises(ValueError, match="another run"):
+        run_evolution(make(), tiny(inputs="centred"), 2, seed=0, checkpoint_dir=tmp_path, progress=False)
     (tmp_path / CHECKPOINT_NAME).write_bytes(b"not an npz at all")
     with pytest.raises(ValueError, match="corrupt"):
         run_evolution(make(), ev, 2, seed=0, checkpoint_dir=tmp_path, progress=False)
@@ -251,3 +253,113 @@ def test_evolve_help():
     out = subprocess.run([sys.executable, "-m", "baselines.evaluation.evolve", "--help"], cwd=ROOT,
                          capture_output=True, text=True, check=True).stdout
     assert "--algo" in out and "--executor" in out and "curve.png" in out
+
+
+class ScriptedEvaluator:
+    """A stand-in evaluator: the n-th call returns ``laps[n]`` laps for its first genome."""
+
+    n_params = 3
+
+    def __init__(self, laps):
+        self.laps, self.calls = list(laps), 0
+
+    def groups(self, n):
+        return [(0, n)]
+
+    def to_dict(self):
+        return {"laps": self.laps}
+
+    def evaluate(self, genomes, seed, first_group=0):
+        from baselines.evaluation.race import EvaluationResult
+
+        n, laps = len(genomes), np.zeros(len(genomes), np.int64)
+        laps[0] = self.laps[self.calls]
+        self.calls += 1
+        fitness = 100.0 + 441.0 * laps
+        return EvaluationResult(fitness=fitness, criteria=np.stack([fitness, -np.ones(n)], 1), laps=laps,
+                                clean_laps=laps.copy(), crashed=np.ones(n, bool), env_steps=1, agent_steps=n)
+
+
+def test_curve_counts_laps_of_every_evaluation_of_a_generation():
+    # RankGA evaluates twice a generation (after recombination, after mutation): a lap in
+    # the first evaluation of generation 2 must show in that generation's row.
+    ev = ScriptedEvaluator(laps=[0, 0, 0, 1, 0])
+    algo = RankGA(3, np.random.default_rng(0), RankGAConfig(pop_size=4, n_generations=2))
+    run = run_evolution(algo, ev, 2, seed=0, progress=False)
+    assert run.curve["max_laps"].tolist() == [0, 1] and run.curve["max_clean_laps"].tolist() == [0, 1]
+    assert run.curve["best_so_far"].tolist() == [100.0, 541.0]
+    assert run.curve["best"].tolist() == [100.0, 100.0]  # the generation's last evaluation
+    assert run.curve["crashed"].tolist() == [12, 8]  # init + 2 evaluations, then 2 evaluations
+
+
+def test_centred_inputs_respond_to_what_the_car_sees():
+    from baselines.controllers import FeedForward
+    from baselines.controllers.inputs import race_inputs
+
+    obs = np.zeros((2, 60))
+    obs[:, 2:21] = [[4.0 / 200] * 19, [40.0 / 200] * 19]  # walls at 4 m, then 40 m
+    obs[:, 21] = [0.0, 0.25]  # at rest, 25 m/s
+    obs[:, 24:60] = [[1.0] * 36, [10.0 / 200] * 36]  # no car near, then cars 10 m away
+    x = race_inputs(obs, "torcs", "centred")
+    np.testing.assert_allclose(x[:, 2], [2 * 4 / 50 - 1, 2 * 40 / 50 - 1])
+    np.testing.assert_allclose(x[:, 21], [-1.0, 0.0])
+    np.testing.assert_allclose(x[:, 24], [0.0, 0.95])
+    np.testing.assert_array_equal(race_inputs(obs, "torcs", "unit"), obs)
+    lasers = race_inputs(np.array([[0.0] * 7 + [0.25]]), "lasers7", "centred")
+    np.testing.assert_allclose(lasers, [[-1.0] * 7 + [0.0]])
+    with pytest.raises(ValueError, match="inputs='raw'"):
+        race_inputs(obs, "torcs", "raw")
+    with pytest.raises(ValueError, match="lasers7 observations have 8"):
+        race_inputs(obs, "lasers7", "centred")
+    with pytest.raises(ValueError, match="inputs"):
+        RaceEvaluator(inputs="scaled")
+    # Along a lap driven by the BBR driver, a random seed-000 network's outputs follow what
+    # the car sees with centred inputs; on race_v0's own normalisation they hardly move.
+    from baselines.bbr.race import RaceBBR
+    from robo_arena.envs.race.config import RaceConfig
+    from robo_arena.envs.race.simulation import RaceSimulation
+
+    sim = RaceSimulation(RaceConfig(n_cars=1, action_type="continuous", gearbox="automatic", max_steps=400))
+    sim.reset(np.random.default_rng(0))
+    driver, seen = RaceBBR("torcs", "continuous"), []
+    for _ in range(400):
+        seen.append(sim.observe()[0].astype(np.float64))
+        sim.step(np.c_[driver.act(sim.observe()), np.zeros(1)])
+    assert sim.race_distance()[0] > 250  # past the hairpin and the next bends
+    lap = np.array(seen)
+    net = FeedForward(60, (10,), 3)
+    params = net.from_genomes(np.random.default_rng(1).normal(0.0, 5.0, (200, net.n_params)))
+    spread = {kind: net.act(params, np.broadcast_to(race_inputs(lap, "torcs", kind), (200,) + lap.shape).copy())[0]
+              .std(axis=1).mean() for kind in ("unit", "centred")}
+    assert spread["centred"] > 3 * spread["unit"]
+
+
+def _hand_driver(lane: float, speed: float) -> np.ndarray:
+    """A hand-set 60-10-3 genome for centred torcs inputs: steer 2 angle - 2 (track position -
+    lane), throttle below ``speed`` m/s and brake above it (automatic gearbox)."""
+    w1, w2 = np.zeros((61, 10)), np.zeros((11, 3))
+    w1[0, 0], w1[1, 0], w1[60, 0] = 2.0, -2.0, 2.0 * lane  # hidden 0: the steering sum
+    w1[21, 1], w1[60, 1] = 20.0, -20.0 * (speed / 25.0 - 1.0)  # hidden 1: "faster than speed"
+    w2[0, 0], w2[10, 0] = 8.0, -4.0
+    w2[1, 1], w2[10, 1] = -20.0, 10.0
+    w2[1, 2], w2[10, 2] = 20.0, -15.0
+    return np.concatenate([w1.ravel(), w2.ravel()])
+
+
+def _parked() -> np.ndarray:
+    w1, w2 = np.zeros((61, 10)), np.zeros((11, 3))
+    w2[10, 1], w2[10, 2] = -20.0, 20.0  # no throttle, full brake
+    return np.concatenate([w1.ravel(), w2.ravel()])
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_a_clean_lap_counts_though_the_car_crashes_later(shared):
+    """Car 0 laps cleanly at 12 m/s, then runs into car 2 (3 m/s, same lane) on its second lap:
+    its result keeps the clean lap (the simulation's own streak drops to 0 at the contact)."""
+    ev = RaceEvaluator(k=4, actions="continuous", inputs="centred", car_collisions=True, max_steps=2400,
+                       max_laps=3, shared_space=shared)
+    genomes_ = np.stack([_hand_driver(0.5, 12.0), _parked(), _hand_driver(0.5, 3.0), _parked()])
+    result = ev.evaluate(genomes_, 0)
+    assert result.laps.tolist() == [1, 0, 0, 0] and result.crashed.tolist() == [True, False, True, False]
+    assert result.clean_laps.tolist() == [1, 0, 0, 0]
+    assert 441.0 < result.fitness[0] < 2 * 441.0  # destroyed on its second lap

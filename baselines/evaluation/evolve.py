@@ -14,6 +14,10 @@ Algorithms (``--algo``):
   gene reset with p = 0.05), FeedForward(8, (64, 64), 2) on lasers7 with discrete actions,
   ghost cars (no car-car collisions), pop 10 by default.
 
+``--inputs centred`` feeds the network re-centred sensors
+(:mod:`baselines.controllers.inputs`) instead of race_v0's observation; with it ``rankga``
+drives clean laps of ``circuit`` (``docs/baselines/evolution.md``).
+
 Fitness is the race distance (m along the centreline from the start line, capped at
 ``--max-laps`` laps; the same for every grid slot, see :mod:`baselines.evaluation.race`);
 RankGA ranks by (-distance left, -time) as in seed 000.
@@ -30,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.controllers.inputs import RACE_INPUTS
 from baselines.evaluation.executors import KINDS, make_executor
 from baselines.evaluation.race import RaceEvaluator
 from baselines.evaluation.runner import CURVE_FIELDS, RunResult, run_evolution
@@ -63,6 +68,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--max-minutes", type=float, default=None,
                    help="stop after the generation that passes this wall-clock budget (rerun to continue)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--inputs", choices=RACE_INPUTS, default="unit",
+                   help="network inputs: race_v0's observation (unit) or re-centred (centred)")
     p.add_argument("--shared-space", action="store_true",
                    help="race a generation's races in one simulation (faster; identical while no car passes ~39 m/s)")
     return p.parse_args(argv)
@@ -75,7 +82,8 @@ def build(args: argparse.Namespace):
     hidden = tuple(preset["hidden"] if args.hidden is None else args.hidden)
     evaluator = RaceEvaluator(track=args.track, k=args.k, sensors=preset["sensors"], actions=preset["actions"],
                               crash=args.crash, car_collisions=collisions, max_steps=args.max_steps,
-                              max_laps=args.max_laps, hidden=hidden, shared_space=args.shared_space)
+                              max_laps=args.max_laps, hidden=hidden, shared_space=args.shared_space,
+                              inputs=args.inputs)
     pop = preset["pop"] if args.pop is None else args.pop
     rng = np.random.default_rng(args.seed)
     if args.algo.startswith("rankga"):
@@ -128,7 +136,8 @@ def main(argv=None) -> int:
         result = run_evolution(algorithm, evaluator, args.generations, args.seed, executor,
                                checkpoint_dir=args.out, progress=not args.no_progress, stop=stop)
     elapsed = time.perf_counter() - start
-    title = f"{args.algo} on {args.track}, k={args.k}, seed {args.seed}"
+    title = f"{args.algo} on {args.track}, k={args.k}, seed {args.seed}" + (
+        f", {args.inputs} inputs" if args.inputs != "unit" else "")
     write_curve(args.out, result, title)
     curve = result.curve
     summary = {

@@ -49,6 +49,7 @@ from baselines.controllers import (
     race_discrete_actions,
     race_torcs_actions,
 )
+from baselines.controllers.inputs import RACE_INPUTS, race_inputs
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.env import action_controls
 from robo_arena.envs.race.sensors import OBSERVATION_SIZE
@@ -70,7 +71,7 @@ class CarResult:
     distance: np.ndarray  # m along the centreline from the start line (race distance), capped at the race length
     time: np.ndarray  # s, finishing time, or the race duration for cars that did not finish
     laps: np.ndarray
-    clean_laps: np.ndarray
+    clean_laps: np.ndarray  # the most consecutive clean laps the car drove (a later contact does not undo them)
     crashed: np.ndarray
     finished: np.ndarray
     agent_steps: np.ndarray  # control steps each car was racing
@@ -84,7 +85,7 @@ class EvaluationResult:
     fitness: np.ndarray  # (N,) metres covered (capped at the race length)
     criteria: np.ndarray  # (N, 2) (-distance left, -time), lexicographic, for RankGA
     laps: np.ndarray  # (N,) int
-    clean_laps: np.ndarray  # (N,) int
+    clean_laps: np.ndarray  # (N,) int, the most consecutive clean laps each car drove
     crashed: np.ndarray  # (N,) bool
     env_steps: int  # sum over races of the control steps each race lasted
     agent_steps: int  # sum over cars of the control steps each car was racing
@@ -114,6 +115,8 @@ class RaceEvaluator:
         stall_steps, stall_distance: a race ends when no car gained ``stall_distance`` m in
             ``stall_steps`` steps (0: never).
         shared_space: race a call's races of k cars in one simulation (see the module docstring).
+        inputs: what the network sees: ``"unit"``, race_v0's observation, or ``"centred"``,
+            re-centred (:mod:`baselines.controllers.inputs`).
     """
 
     track: str = "circuit"
@@ -133,6 +136,7 @@ class RaceEvaluator:
     stall_steps: int = 100  # end a race when no car gained stall_distance in this many steps (0: never)
     stall_distance: float = 1.0  # m
     shared_space: bool = False  # batched races in one RaceSimulation (one physics call a step)
+    inputs: str = "unit"  # network inputs: race_v0's observation ("unit") or re-centred ("centred")
 
     def __post_init__(self) -> None:
         if self.k not in ALLOWED_K:
@@ -144,6 +148,8 @@ class RaceEvaluator:
         if self.track == "random":
             raise ValueError("RaceEvaluator: track='random' has no fixed race length; use 'circuit' or 'oval'")
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        if self.inputs not in RACE_INPUTS:
+            raise ValueError(f"RaceEvaluator: inputs={self.inputs!r} is not allowed; choose one of {RACE_INPUTS}")
         if not isinstance(self.shared_space, bool):
             raise ValueError(f"RaceEvaluator: shared_space must be True or False, got {self.shared_space!r}")
         if isinstance(self.stall_steps, bool) or not isinstance(self.stall_steps, int) or self.stall_steps < 0:
@@ -255,6 +261,7 @@ class RaceEvaluator:
                 where.append((sim, np.arange(j * self.k, j * self.k + n), np.arange(n_cars, n_cars + n)))
                 n_cars += n
         agent_steps = np.zeros(n_cars, np.int64)
+        clean_laps = np.zeros(n_cars, np.int64)  # best streak: a contact resets the simulation's count
         race_steps = np.zeros(len(blocks), np.int64)
         running = np.ones(len(blocks), bool)
         checkpoint = [sim.distance()[local].copy() for sim, local, _ in where]  # distances at the last stall check
@@ -277,7 +284,8 @@ class RaceEvaluator:
                     sim.observe(np.concatenate([where[i][1] for i in live])) for sim, live in live_units
                 ]).astype(np.float64)
             rows = np.concatenate([where[i][2] for i in np.flatnonzero(running)])
-            outputs, _ = controller.act(_take(params, rows), obs[:, None, :])
+            inputs = race_inputs(obs, self.sensors, self.inputs)
+            outputs, _ = controller.act(_take(params, rows), inputs[:, None, :])
             controls = np.zeros((n_cars, 4))
             controls[rows] = self.controls(outputs[:, 0])
             for sim, live in live_units:
@@ -287,9 +295,12 @@ class RaceEvaluator:
                     agent_steps[cars] += sim.alive[local]
                     sim_controls[local] = controls[cars]
                 sim.step(sim_controls)
+                for i in live:
+                    _, local, cars = where[i]
+                    clean_laps[cars] = np.maximum(clean_laps[cars], sim.clean_laps[local])
             race_steps[running] += 1
         return [
-            self._car_result(sim, agent_steps[cars], local, int(race_steps[i]))
+            self._car_result(sim, agent_steps[cars], clean_laps[cars], local, int(race_steps[i]))
             for i, (sim, local, cars) in enumerate(where)
         ]
 
@@ -305,7 +316,8 @@ class RaceEvaluator:
         """(cars, n_in) float64 observations of all cars of ``sims``, as each ``sim.observe()``."""
         return observe_races(sims).astype(np.float64)
 
-    def _car_result(self, sim: RaceSimulation, agent_steps: np.ndarray, rows: np.ndarray, env_steps: int) -> CarResult:
+    def _car_result(self, sim: RaceSimulation, agent_steps: np.ndarray, clean_laps: np.ndarray, rows: np.ndarray,
+                    env_steps: int) -> CarResult:
         """The cars ``rows`` of ``sim`` (one race), raced for ``env_steps`` control steps."""
         race_length = self.max_laps * sim.track.length
         duration = self.max_steps * sim.dt
@@ -313,7 +325,7 @@ class RaceEvaluator:
         time = np.where(finished, agent_steps * sim.dt, duration)  # s from the start signal
         return CarResult(
             distance=np.minimum(sim.race_distance()[rows], race_length), time=time, laps=sim.lap[rows].copy(),
-            clean_laps=sim.clean_laps[rows].copy(), crashed=sim.crashed[rows].copy(), finished=finished,
+            clean_laps=clean_laps.copy(), crashed=sim.crashed[rows].copy(), finished=finished,
             agent_steps=agent_steps.copy(), env_steps=env_steps,
         )
 

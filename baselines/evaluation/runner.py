@@ -14,6 +14,13 @@ the executor, the number of workers and an interruption change nothing: a resume
 reproduces an uninterrupted one bit for bit (the algorithm's generator state is in the
 checkpoint).
 
+The learning curve has one row per generation (``CURVE_FIELDS``): ``best``, ``mean`` and
+``worst`` fitness of the generation's last evaluation (the population the algorithm keeps;
+RankGA evaluates twice a generation, after recombination and after mutation); ``best_so_far``
+over every evaluation of the run; ``max_laps``, ``max_clean_laps`` (the most laps, and clean
+laps, of any car) and ``crashed`` (cars crashed) over every evaluation of the generation;
+``evaluations`` (genomes evaluated), ``env_steps`` and ``agent_steps`` cumulative; ``wall_s``.
+
 Checkpoint (``checkpoint_dir/checkpoint.npz``, written after every generation to a temporary
 file, then ``os.replace``d): one ``.npz`` through :func:`baselines.evolution.save_checkpoint`
 (arrays as members, everything else as JSON, ``allow_pickle=False``) holding the algorithm's
@@ -180,6 +187,7 @@ class _RunState:
         self.best_so_far = -np.inf
         self.best: dict[str, Any] = {"genome": None, "fitness": None, "criteria": None}
         self.last: tuple | None = None
+        self._generation_totals()
 
     def record_evaluation(self, population, result: EvaluationResult, told: np.ndarray) -> None:
         self.n_evaluations += 1
@@ -191,16 +199,24 @@ class _RunState:
             self.best = {"genome": population[champion].copy(), "fitness": float(result.fitness[champion]),
                          "criteria": told[champion].copy()}
         self.last = (population, result, told, champion)
+        # every evaluation of the generation counts (RankGA evaluates twice a generation)
+        self.best_so_far = max(self.best_so_far, float(result.fitness.max()))
+        self.max_laps = max(self.max_laps, int(result.laps.max()))
+        self.max_clean_laps = max(self.max_clean_laps, int(result.clean_laps.max()))
+        self.crashed += int(result.crashed.sum())
+
+    def _generation_totals(self) -> None:
+        self.max_laps = self.max_clean_laps = self.crashed = 0
 
     def end_generation(self, wall_s: float) -> dict:
         population, result, told, champion = self.last
         fitness = result.fitness
-        self.best_so_far = max(self.best_so_far, float(fitness.max()))
         row = {"generation": self.algorithm.generation, "evaluations": self.evaluated,
                "best": float(fitness.max()), "mean": float(fitness.mean()), "worst": float(fitness.min()),
-               "best_so_far": self.best_so_far, "max_laps": int(result.laps.max()),
-               "max_clean_laps": int(result.clean_laps.max()), "crashed": int(result.crashed.sum()),
+               "best_so_far": self.best_so_far, "max_laps": self.max_laps,
+               "max_clean_laps": self.max_clean_laps, "crashed": self.crashed,
                "env_steps": self.env_steps, "agent_steps": self.agent_steps, "wall_s": float(wall_s)}
+        self._generation_totals()
         for name in CURVE_FIELDS:
             self.curve[name].append(row[name])
         self.hof["genomes"].append(population[champion].copy())
@@ -255,7 +271,7 @@ class _RunState:
         problems = []
         if d["seed"] != self.seed:
             problems.append(f"seed {d['seed']} != {self.seed}")
-        if d["evaluator"] != self.evaluator.to_dict():
+        if not self._same_evaluator(d["evaluator"]):
             problems.append(f"evaluator {d['evaluator']} != {self.evaluator.to_dict()}")
         if problems:
             raise ValueError(f"{path} belongs to another run ({'; '.join(problems)}); choose another "
@@ -276,6 +292,16 @@ class _RunState:
         self.best = {"genome": best["genome"], "fitness": best["fitness"],
                      "criteria": None if best["criteria"] is None else np.asarray(best["criteria"], np.float64)}
         self.best_so_far = float(d["best_so_far"])
+
+    def _same_evaluator(self, saved: dict) -> bool:
+        """The checkpoint's evaluator is this run's; fields added since it was written take
+        their defaults (a checkpoint without ``inputs`` raced ``inputs="unit"``)."""
+        if saved == self.evaluator.to_dict():
+            return True
+        try:
+            return type(self.evaluator).from_dict(saved).to_dict() == self.evaluator.to_dict()
+        except (TypeError, ValueError, AttributeError):
+            return False
 
     def result(self, resumed_from) -> RunResult:
         d = self._dict()

@@ -1,4 +1,14 @@
-"""PPO as a harness method: trains on the monitor's environments until the monitor stops it."""
+"""PPO as a harness method: trains on the monitor's environments until the monitor stops it.
+
+* ``ppo``: :data:`PPO_DEFAULTS` (race_v0: 2 race_v0 copies x 8 cars through the
+  ParallelEnvVecEnv adapter), the method of the published grids.
+* ``ppo-batched`` (race tasks): :data:`BATCHED_RACE` (16 races of 8 cars in one simulation,
+  128 steps a rollout, 4 spare races recycling the slots of crashed cars), through
+  :class:`~baselines.ppo.race_vec_env.RaceVecEnv` on the monitor's
+  :meth:`~robo_arena.bench.monitor.LearningCostMonitor.make_race_batch`: the layout
+  ``docs/baselines/ppo.md`` measures learning faster per agent-step and about 2x the
+  throughput of the default one.
+"""
 
 from __future__ import annotations
 
@@ -42,5 +52,38 @@ class PPOMethod:
         return model
 
 
+# ppo-batched's layout: races, PPO rollout length, spare races (docs/baselines/ppo.md)
+BATCHED_RACE = dict(n_races=16, n_steps=128, spare_races=4)
+
+
+class PPOBatchedMethod:
+    """``ppo`` on race tasks with :data:`BATCHED_RACE`: the task's races side by side in one
+    simulation that the monitor counts (:class:`~robo_arena.bench.race_batch.MonitoredRaceBatch`).
+    PPO's hyper-parameters are ``PPO_DEFAULTS["race_v0"]``'s but ``n_envs`` and ``n_steps``."""
+
+    name = "ppo-batched"
+
+    def train(self, task, monitor, seed: int):
+        from baselines.ppo.race_vec_env import RaceVecEnv
+        from baselines.ppo.train import train_ppo
+
+        if not task.env_module.endswith("race_v0"):
+            raise ValueError(f"ppo-batched trains on race tasks only; task {task.id} runs {task.env_module} "
+                             "(use the ppo method)")
+        defaults = PPO_DEFAULTS["race_v0"]
+        choices = {key: value for key, value in defaults.env_kwargs.items() if key in task.tunable}
+        layout = BATCHED_RACE
+        config = defaults.replace(seed=seed, total_timesteps=10**12, progress_bar=False, batched=True,
+                                  n_envs=layout["n_races"], n_steps=layout["n_steps"])
+        batch = monitor.make_race_batch(layout["n_races"] + layout["spare_races"], **choices)
+        vec_env = RaceVecEnv(simulation=batch, n_races=layout["n_races"], spare_races=layout["spare_races"])
+        model, _ = train_ppo("race_v0", config, vec_env=vec_env)
+        return model
+
+
 def ppo() -> PPOMethod:
     return PPOMethod()
+
+
+def ppo_batched() -> PPOBatchedMethod:
+    return PPOBatchedMethod()

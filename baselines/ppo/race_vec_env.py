@@ -45,9 +45,12 @@ Differences, all documented choices:
   (with ``n_races=1`` it is, and a test checks that slot by slot);
 * ``track="random"`` is refused (all races need one track), and ``render_mode`` must be None.
 
-Each ``reset()`` and ``step`` counts as a simulation call
+The simulation counts its resets and steps as simulation calls
 (:func:`robo_arena.sim.parallel_env.simulation_calls`), so the harness's monitor sees a method
-that trains on it behind the monitor's back.
+that trains on a RaceVecEnv of its own behind the monitor's back. In the harness a method
+passes the monitor's batch instead (``RaceVecEnv(simulation=monitor.make_race_batch(...))``,
+:class:`robo_arena.bench.race_batch.MonitoredRaceBatch`): the monitor then counts every
+race's cost, steps and agent-steps from the simulation itself (the ``ppo-batched`` method).
 """
 
 from __future__ import annotations
@@ -61,7 +64,6 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from robo_arena.envs.race.env import RaceEnv, action_controls, car_infos
 from robo_arena.envs.race.simulation import RaceSimulation
-from robo_arena.sim.parallel_env import record_simulation_call
 
 
 class RaceVecEnv(VecEnv):
@@ -72,18 +74,32 @@ class RaceVecEnv(VecEnv):
     :param spare_races: extra races without slots (slot recycling; default 0: off). A car
         that ends frees its slot; as soon as ``n_cars`` slots are free and a race is idle,
         that race starts anew with its cars in the lowest free slots.
+    :param simulation: a batch of ``n_races + spare_races`` races built by someone else (the
+        harness's :meth:`~robo_arena.bench.monitor.LearningCostMonitor.make_race_batch`),
+        with ``env`` (the race_v0 env that describes every race: config and spaces) and the
+        :class:`~robo_arena.envs.race.simulation.RaceSimulation` interface; ``env_kwargs``
+        must then be empty. Default: a ``RaceSimulation`` of ``race_v0(**env_kwargs)``.
     """
 
-    def __init__(self, env_kwargs: dict[str, Any] | None = None, n_races: int = 2, spare_races: int = 0):
+    def __init__(self, env_kwargs: dict[str, Any] | None = None, n_races: int = 2, spare_races: int = 0,
+                 simulation: Any = None):
         env_kwargs = dict(env_kwargs or {})
         if env_kwargs.get("render_mode") is not None:
             raise ValueError("RaceVecEnv: render_mode must be None (a batch of races has no single picture)")
         for name, value, low in (("n_races", n_races, 1), ("spare_races", spare_races, 0)):
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
                 raise ValueError(f"RaceVecEnv: {name}={value!r}; must be an integer >= {low}")
-        self.prototype = RaceEnv(**env_kwargs)  # validates the arguments and builds the spaces
+        if simulation is None:
+            self.prototype = RaceEnv(**env_kwargs)  # validates the arguments and builds the spaces
+            self.sim = RaceSimulation(self.prototype.config, n_races=n_races + spare_races)  # checks the track
+        else:
+            if env_kwargs:
+                raise ValueError(f"RaceVecEnv: pass env_kwargs or simulation, not both (env_kwargs={env_kwargs!r})")
+            if simulation.n_races != n_races + spare_races:
+                raise ValueError(f"RaceVecEnv: the simulation holds {simulation.n_races} races; n_races + "
+                                 f"spare_races = {n_races + spare_races}")
+            self.prototype, self.sim = simulation.env, simulation
         config = self.config = self.prototype.config
-        self.sim = RaceSimulation(config, n_races=n_races + spare_races)  # checks the track
         self.n_races, self.spare_races = int(n_races), int(spare_races)
         self.n_cars = k = config.n_cars
         self.agents = list(self.prototype.possible_agents)
@@ -122,7 +138,6 @@ class RaceVecEnv(VecEnv):
         if self._seed is not None or not self._has_reset:
             self.np_random, _ = seeding.np_random(self._seed)
         self._seed, self._has_reset = None, True
-        record_simulation_call()
         sim = self.sim
         sim.reset(self.np_random)
         if self.spare_races:  # the spare races wait, out of the race, until slots are free
@@ -182,7 +197,6 @@ class RaceVecEnv(VecEnv):
         sim = self.sim
         step_live = self.live.copy()
         self.step_live = step_live
-        record_simulation_call()
         events = sim.step(self._controls(actions, step_live))
         cars = self.slot_car[step_live]  # the cars that acted, in slot order
         observations = sim.observe(cars)  # their rows only: parked cars are not sensed

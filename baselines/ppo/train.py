@@ -298,6 +298,7 @@ def train_ppo(
     opponent: Any = None,
     reset_below: int = 1,
     spare_copies: int = 0,
+    vec_env: Any = None,
 ) -> tuple[MaskedPPO, LearningCurve]:
     """Train PPO (shared parameters over all agents) and return ``(model, curve)``.
 
@@ -313,12 +314,16 @@ def train_ppo(
     by default): a copy resets once fewer than ``reset_below`` of its agents are running.
     ``spare_copies`` > 0 turns on slot recycling (off by default): extra env copies start new
     episodes in the slots of agents that have ended, so fewer rows are waiting slots.
+    ``vec_env``: a VecEnv built by the caller to train on instead (e.g. a ``RaceVecEnv`` on the
+    harness's monitored race batch); ``env`` then only names the environment for the defaults
+    and the saved metadata, and ``opponent``, ``reset_below`` and ``spare_copies`` are unused.
     """
     if config is None:
         if not isinstance(env, str):
             raise ValueError("train_ppo: pass a PPOConfig when env is a factory (the defaults are per env name)")
         config = default_config(env)
-    vec_env = make_vec_env(env, config, opponent, reset_below=reset_below, spare_copies=spare_copies)
+    if vec_env is None:
+        vec_env = make_vec_env(env, config, opponent, reset_below=reset_below, spare_copies=spare_copies)
     curve = LearningCurve()
     try:
         model = build_model(vec_env, config)

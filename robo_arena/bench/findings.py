@@ -528,9 +528,15 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-clean-laps-v0": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 ga-seed003-c5 --seeds 5 "
         "--budget 1000000 --executor process --workers 2 --out results/published/race-clean-laps-v0; ppo "
-        "and bbr with --seeds 10",
+        "and bbr with --seeds 10; rankga-seed000 and rankga-seed000-centred with --seeds 5 (added 2026-12-15)",
         "one clean lap instead of 100, and 1,000,000 agent-steps instead of 20,000,000 (a GA run at that "
         "budget takes 2-4 minutes, a PPO run 3); 5 seeds for each GA, 10 for PPO and the BBR",
+    ),
+    "race-clean-laps-v0-ppo-batched": (
+        "robo-arena bench --tasks race-clean-laps-v0 --methods ppo-batched --seeds 2 "
+        "--out results/published/race-clean-laps-v0-ppo-batched",
+        "the task itself (100 clean laps, the default budget of 20,000,000 agent-steps) for the batched PPO "
+        "layout, 7-10 minutes a seed; 2 seeds (no finding rests on it)",
     ),
     "race-clean-laps-v0-target10": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 10 --methods ppo --seeds 2 --budget 2000000 "

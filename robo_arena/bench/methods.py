@@ -132,6 +132,7 @@ METHODS: dict[str, Callable[[], Method]] = {
     "ga-seed003-c5": _lazy("baselines.harness_methods:ga_seed003_c5"),
     "rankga-seed000": _lazy("baselines.harness_methods:rankga_seed000"),
     **{f"rankga-seed000-k{k}": _lazy(f"baselines.harness_methods:rankga_seed000_k{k}") for k in (1, 2, 4, 16)},
+    "rankga-seed000-centred": _lazy("baselines.harness_methods:rankga_seed000_centred"),
     "ga-seed004": _lazy("baselines.harness_methods:ga_seed004"),
     "ga-seed004-light": _lazy("baselines.harness_methods:ga_seed004_light"),
     "ga-seed004-modular": _lazy("baselines.harness_methods:ga_seed004_modular"),
@@ -144,6 +145,7 @@ METHODS: dict[str, Callable[[], Method]] = {
     },
     "ga-seed001-pnn": _lazy("baselines.harness_methods:ga_seed001_pnn"),
     "ppo": _lazy("baselines.ppo.harness:ppo"),
+    "ppo-batched": _lazy("baselines.ppo.harness:ppo_batched"),
 }
 
 

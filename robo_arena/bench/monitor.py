@@ -6,6 +6,12 @@ environment itself returns (terminations and infos), the task's cost (e.g. cars 
 environment steps, agent-steps and episodes, and checks the task's success criterion. What
 the method says about itself is never read, so a method that under-reports is still charged.
 
+Race tasks can also be trained on many races in one simulation
+(:meth:`LearningCostMonitor.make_race_batch`,
+:class:`~robo_arena.bench.race_batch.MonitoredRaceBatch`): the monitor then counts every race's
+steps, agent-steps, crashes and laps from the simulation's own arrays, with the same figures
+a :class:`MonitoredEnv` per race would give.
+
 Success is judged either during training from what the environment reports (e.g. a car's
 clean laps) or, for tasks with an ``evaluation``, by evaluating the method's current
 controller (offered through :meth:`LearningCostMonitor.register_controller`) every N
@@ -31,11 +37,15 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 from pettingzoo.utils import BaseParallelWrapper
 
 from robo_arena.bench.tasks import Task
 from robo_arena.sim.parallel_env import simulation_calls
+
+if TYPE_CHECKING:
+    from robo_arena.bench.race_batch import MonitoredRaceBatch
 
 
 class TrainingStopped(Exception):
@@ -165,6 +175,24 @@ class LearningCostMonitor:
         self.env_choices = dict(choices)  # evaluations play the environment the method chose
         return env
 
+    def make_race_batch(self, n_races: int, **choices) -> "MonitoredRaceBatch":
+        """``n_races`` races of the task's race_v0 (with ``choices``) side by side in one
+        simulation, every reset and step counted by the monitor
+        (:class:`~robo_arena.bench.race_batch.MonitoredRaceBatch`; race tasks judged during
+        training only)."""
+        from robo_arena.bench.race_batch import MonitoredRaceBatch
+
+        self._check_running()
+        batch = MonitoredRaceBatch(self, n_races, choices)
+        self.env_choices = dict(choices)
+        return batch
+
+    def _on_races_started(self, n: int) -> None:
+        """``n`` races of a batch took their first step: ``n`` episodes."""
+        self.record.episodes += n
+        if self.task.cost in PER_RESET_COSTS:
+            self.record.cost += n
+
     def register_controller(self, source) -> None:
         """For tasks judged by evaluation: ``source()`` returns the method's current controller,
         which the monitor evaluates every ``task.evaluation["every"]`` training episodes.
@@ -233,11 +261,18 @@ class LearningCostMonitor:
         self._stop("solved")
 
     def _on_step(self, n_actions: int, terminations: dict, infos: dict, new_collisions: int = 0) -> None:
+        self._count_steps(1, n_actions, self._count_cost(terminations, infos, new_collisions),
+                          float(self._progress(infos)))
+
+    def _count_steps(self, env_steps: int, agent_steps: int, cost: int, progress: float) -> None:
+        """Charge ``env_steps`` environment steps (one control step of one race each) holding
+        ``agent_steps`` agent-steps and ``cost``; ``progress`` is the success measure seen.
+        Raises TrainingStopped (after counting) on success or when the budget is spent."""
         record = self.record
-        record.env_steps += 1
-        record.agent_steps += n_actions
-        record.cost += self._count_cost(terminations, infos, new_collisions)
-        record.best_progress = max(record.best_progress, float(self._progress(infos)))
+        record.env_steps += env_steps
+        record.agent_steps += agent_steps
+        record.cost += cost
+        record.best_progress = max(record.best_progress, progress)
         record.wall_time = time.perf_counter() - self._started
         if record.agent_steps >= self._next_sample:
             record.curve.append((record.agent_steps, record.cost, record.best_progress))

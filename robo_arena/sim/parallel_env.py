@@ -41,8 +41,9 @@ def simulation_calls() -> int:
 
 
 def record_simulation_call() -> None:
-    """Count one reset or step of a simulation driven without a :class:`SimulationEnv` (a
-    batched VecEnv over a simulation), so that :func:`simulation_calls` sees it too."""
+    """Count one reset or step of a simulation (the race's
+    :class:`~robo_arena.envs.race.simulation.RaceSimulation` counts its own, however it is
+    driven), so that :func:`simulation_calls` sees it too."""
     global _calls_in_process
     _calls_in_process += 1
 

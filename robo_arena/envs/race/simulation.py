@@ -14,6 +14,10 @@ collide or sense each other; each race has its own grid, step count, laps and po
 shared: the physics sub-step count of a control step follows the fastest car of all races, so
 a race of a batch is not bit-identical to the same race run alone (it is when every race of
 the batch is driven alike, e.g. R = 1).
+
+Every ``reset``, ``reset_races`` and ``step`` counts as a simulation call
+(:func:`robo_arena.sim.parallel_env.simulation_calls`), however the simulation is driven, so
+the harness's monitor also sees a method that races a simulation of its own.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, 
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
 from robo_arena.envs.race.tracks import Track, TrackProjection, make_track
+from robo_arena.sim.parallel_env import record_simulation_call
 from robo_arena.sim.validation import check_int
 from robo_arena.sim.world import ROBOT, WALL, BodyStates, ContactLog, add_static_segments, make_space
 
@@ -87,6 +92,7 @@ class RaceSimulation:
 
     # ------------------------------------------------------------------ reset
     def reset(self, rng: np.random.Generator) -> None:
+        record_simulation_call()
         config = self.config
         track = make_track(config.track, rng)
         if track is not self.track:
@@ -134,6 +140,7 @@ class RaceSimulation:
         races = np.unique(np.asarray(races, dtype=np.intp))
         if races.size and (races[0] < 0 or races[-1] >= self.n_races):
             raise ValueError(f"reset_races: race indices must be in [0, {self.n_races}), got {races.tolist()}")
+        record_simulation_call()
         cars = np.isin(self.race, races)
         self._place_cars(rng, races)
         for index in np.flatnonzero(cars):
@@ -241,6 +248,7 @@ class RaceSimulation:
         Rows of cars that are no longer racing are ignored. The gear column is used only
         with ``gearbox="manual"``.
         """
+        record_simulation_call()
         config, spec = self.config, self.spec
         self.controls = np.where(self.alive[:, None], controls, 0.0)
         steer, throttle, brake, gear_cmd = self.controls.T

@@ -6,8 +6,8 @@
   128 steps a rollout, 4 spare races recycling the slots of crashed cars), through
   :class:`~baselines.ppo.race_vec_env.RaceVecEnv` on the monitor's
   :meth:`~robo_arena.bench.monitor.LearningCostMonitor.make_race_batch`: the layout
-  ``docs/baselines/ppo.md`` measures learning faster per agent-step and about 2x the
-  throughput of the default one.
+  ``docs/baselines/ppo.md`` measures learning at least as well per agent-step as the default
+  one, at about 4.5x its agent-steps per second (``benchmarks/ppo_throughput.py``).
 """
 
 from __future__ import annotations

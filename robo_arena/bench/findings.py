@@ -533,10 +533,11 @@ SCALE: dict[str, tuple[str, str]] = {
         "budget takes 2-4 minutes, a PPO run 3); 5 seeds for each GA, 10 for PPO and the BBR",
     ),
     "race-clean-laps-v0-ppo-batched": (
-        "robo-arena bench --tasks race-clean-laps-v0 --methods ppo-batched --seeds 2 "
+        "robo-arena bench --tasks race-clean-laps-v0 --methods ppo-batched --seeds 5 "
         "--out results/published/race-clean-laps-v0-ppo-batched",
         "the task itself (100 clean laps, the default budget of 20,000,000 agent-steps) for the batched PPO "
-        "layout, 7-10 minutes a seed; 2 seeds (no finding rests on it)",
+        "layout: 5-10 minutes a solved seed, 19 minutes for the one that spent the budget; 5 seeds (no "
+        "finding rests on it)",
     ),
     "race-clean-laps-v0-target10": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 10 --methods ppo --seeds 2 --budget 2000000 "

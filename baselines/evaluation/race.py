@@ -261,7 +261,8 @@ class RaceEvaluator:
                 where.append((sim, np.arange(j * self.k, j * self.k + n), np.arange(n_cars, n_cars + n)))
                 n_cars += n
         agent_steps = np.zeros(n_cars, np.int64)
-        clean_laps = np.zeros(n_cars, np.int64)  # best streak: a contact resets the simulation's count
+        # each car's best clean-lap streak (a contact resets the simulation's own count)
+        best_streak = {sim: np.zeros(sim.n, np.int64) for sim, _ in units}
         race_steps = np.zeros(len(blocks), np.int64)
         running = np.ones(len(blocks), bool)
         checkpoint = [sim.distance()[local].copy() for sim, local, _ in where]  # distances at the last stall check
@@ -295,12 +296,10 @@ class RaceEvaluator:
                     agent_steps[cars] += sim.alive[local]
                     sim_controls[local] = controls[cars]
                 sim.step(sim_controls)
-                for i in live:
-                    _, local, cars = where[i]
-                    clean_laps[cars] = np.maximum(clean_laps[cars], sim.clean_laps[local])
+                np.maximum(best_streak[sim], sim.clean_laps, out=best_streak[sim])
             race_steps[running] += 1
         return [
-            self._car_result(sim, agent_steps[cars], clean_laps[cars], local, int(race_steps[i]))
+            self._car_result(sim, agent_steps[cars], best_streak[sim][local], local, int(race_steps[i]))
             for i, (sim, local, cars) in enumerate(where)
         ]
 

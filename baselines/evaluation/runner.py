@@ -187,7 +187,7 @@ class _RunState:
         self.best_so_far = -np.inf
         self.best: dict[str, Any] = {"genome": None, "fitness": None, "criteria": None}
         self.last: tuple | None = None
-        self._generation_totals()
+        self._reset_generation_totals()
 
     def record_evaluation(self, population, result: EvaluationResult, told: np.ndarray) -> None:
         self.n_evaluations += 1
@@ -205,7 +205,7 @@ class _RunState:
         self.max_clean_laps = max(self.max_clean_laps, int(result.clean_laps.max()))
         self.crashed += int(result.crashed.sum())
 
-    def _generation_totals(self) -> None:
+    def _reset_generation_totals(self) -> None:
         self.max_laps = self.max_clean_laps = self.crashed = 0
 
     def end_generation(self, wall_s: float) -> dict:
@@ -216,7 +216,7 @@ class _RunState:
                "best_so_far": self.best_so_far, "max_laps": self.max_laps,
                "max_clean_laps": self.max_clean_laps, "crashed": self.crashed,
                "env_steps": self.env_steps, "agent_steps": self.agent_steps, "wall_s": float(wall_s)}
-        self._generation_totals()
+        self._reset_generation_totals()
         for name in CURVE_FIELDS:
             self.curve[name].append(row[name])
         self.hof["genomes"].append(population[champion].copy())

@@ -187,8 +187,8 @@ class LearningCostMonitor:
         self.env_choices = dict(choices)
         return batch
 
-    def _on_races_started(self, n: int) -> None:
-        """``n`` races of a batch took their first step: ``n`` episodes."""
+    def _count_episodes(self, n: int) -> None:
+        """``n`` episodes started (a reset, or the first steps of a batch's races)."""
         self.record.episodes += n
         if self.task.cost in PER_RESET_COSTS:
             self.record.cost += n
@@ -228,9 +228,7 @@ class LearningCostMonitor:
         record = self.record
         if evaluation and record.episodes and record.episodes % evaluation["every"] == 0:
             self._evaluate()  # before the next episode starts; may stop training
-        record.episodes += 1
-        if self.task.cost in PER_RESET_COSTS:
-            record.cost += 1
+        self._count_episodes(1)
 
     def _evaluate(self) -> None:
         if self._controller_source is None:

@@ -90,7 +90,7 @@ class MonitoredRaceBatch:
         self._pending &= ~racing
         monitor = self._monitor
         if started:
-            monitor._on_races_started(started)
+            monitor._count_episodes(started)
         cost = int((events.crashed & acting).sum()) if self._destroyed_cost else 0
         progress = float(sim.clean_laps[acting].max(initial=0))
         monitor._count_steps(int(racing.sum()), int(acting.sum()), cost, progress)

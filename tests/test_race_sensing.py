@@ -111,6 +111,32 @@ def test_unpadded_distance_kernel_equals_padded_cast(track_name):
             np.testing.assert_allclose(unchecked, padded[:size], rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("track_name", ["circuit", "oval"])
+def test_laser_table_gives_the_long_tables_distances_bit_for_bit(track_name):
+    """The lasers (50 m) use their own, smaller culling table; its distances are those of the
+    200 m table exactly, for cars pointing any way."""
+    track = make_track(track_name)
+    sensing = track_sensing(track)
+    short_stations, short = sensing.tables(sensors.LASER_RANGE)
+    long_stations, long_ = sensing.tables(sensors.TORCS_RANGE)
+    assert short is not long_ and long_ is sensing.culler
+    assert short.counts.mean() < 0.9 * long_.counts.mean()  # fewer candidates a fan
+    rng = np.random.default_rng(12)
+    n = 3000
+    points, headings = track.point_at(rng.uniform(0, track.length, n))
+    lateral = rng.uniform(-1, 1, n) * (track.width / 2 - 0.95)
+    points = points + lateral[:, None] * np.stack([-np.sin(headings), np.cos(headings)], axis=1)
+    headings = headings + rng.uniform(-np.pi, np.pi, n)
+    edges = track.project(points).index
+    angles, max_range = sensors.LASER_RAY_ANGLES, sensors.LASER_RANGE
+    got = sensing.rangefinders_unchecked(points, headings, edges, angles, max_range)
+    expected = long_.fan_distances(points, headings, angles, long_stations[edges], max_range)
+    np.testing.assert_array_equal(got, expected)
+    assert (got < max_range).mean() > 0.3  # the test sees walls, not only misses
+    with pytest.raises(ValueError, match="exceeds the culling range 200"):
+        sensing.tables(250.0)
+
+
 @pytest.mark.parametrize("track_name", ["circuit", "oval", "random"])
 def test_project_near_equals_project(track_name):
     """The simulation's unchecked projection gives project()'s result bit for bit, including

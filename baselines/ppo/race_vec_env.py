@@ -107,7 +107,10 @@ class RaceVecEnv(VecEnv):
         act_space = self.prototype.action_space(self.agents[0])
         super().__init__(n_races * k, obs_space, act_space)
         self.discrete = config.action_type == "discrete"
-        if not self.discrete:
+        if self.discrete:  # every (steer, throttle) pair's controls, row steer * n_throttle + throttle
+            pairs = np.stack(np.meshgrid(*map(np.arange, act_space.nvec), indexing="ij"), axis=-1).reshape(-1, 2)
+            self._pair_controls = action_controls("discrete", pairs)
+        else:
             self._low, self._high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
         self.live = np.zeros(self.num_envs, dtype=bool)  # slot has a car that acts next step
         self.step_live = np.ones(self.num_envs, dtype=bool)  # slot's last transition was real
@@ -185,7 +188,11 @@ class RaceVecEnv(VecEnv):
                 raise ValueError(f"RaceVecEnv: action of slot {slot} is not finite: {actions[slot].tolist()}")
             batch = np.clip(batch, self._low, self._high)
         controls = np.zeros((self.sim.n, 4))
-        controls[self.slot_car[live]] = action_controls(self.config.action_type, batch)
+        if self.discrete:
+            pair = batch.astype(np.intp, copy=False) @ np.array([self.action_space.nvec[1], 1])
+            controls[self.slot_car[live]] = self._pair_controls[pair]
+        else:
+            controls[self.slot_car[live]] = action_controls(self.config.action_type, batch)
         return controls
 
     def step_wait(self):

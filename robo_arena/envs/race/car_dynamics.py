@@ -125,12 +125,16 @@ class _Constants:
 
 
 _CONSTANTS: dict[CarSpec, _Constants] = {}
+_LAST: list = [None, None]  # the last spec asked for and its constants (hashing a CarSpec costs ~4 us)
 
 
 def _constants(spec: CarSpec) -> _Constants:
+    if spec is _LAST[0]:
+        return _LAST[1]
     constants = _CONSTANTS.get(spec)
     if constants is None:
         constants = _CONSTANTS[spec] = _Constants(spec)
+    _LAST[:] = spec, constants
     return constants
 
 

@@ -1,7 +1,8 @@
 """Try to evolve a race driver on `circuit`: RankGA (seed 000) and the GA seed-003 preset.
 
 Run: ``python benchmarks/evolve_race.py [--algos rankga ga-seed003] [--minutes 9] [--seeds 0]
-[--generations N] [--inputs unit|centred] [--shared-space] [--out runs/evolve_race]``
+[--generations N] [--inputs unit|centred] [--hidden W ...] [--activation sigmoid|tanh] [--shared-space]
+[--out runs/evolve_race]``
 
 Seed 000's RankGA laps `circuit` with re-centred network inputs (``docs/baselines/evolution.md``):
 ``python benchmarks/evolve_race.py --algos rankga --inputs centred --shared-space --seeds 0 1 2 3 4
@@ -38,6 +39,7 @@ def main() -> None:
     p.add_argument("--generations", type=int, default=10000, help="upper bound on generations")
     p.add_argument("--inputs", choices=("unit", "centred"), default="unit", help="network inputs (evolve --inputs)")
     p.add_argument("--shared-space", action="store_true", help="a generation's races in one simulation (faster)")
+    p.add_argument("--activation", default="sigmoid", help="hidden and output units (evolve --activation)")
     p.add_argument("--hidden", type=int, nargs="*", default=None,
                    help="hidden layer widths (evolve --hidden; default per algo: rankga 10, ga-seed003 64 64)")
     p.add_argument("--executor", default="serial")
@@ -47,11 +49,12 @@ def main() -> None:
     for algo in args.algos:
         for seed in args.seeds:
             hidden = "" if args.hidden is None else "__h" + "-".join(map(str, args.hidden))
-            out = args.out / f"{algo}__{args.inputs}{hidden}__{seed}"
+            activation = "" if args.activation == "sigmoid" else f"__{args.activation}"
+            out = args.out / f"{algo}__{args.inputs}{hidden}{activation}__{seed}"
             evolve.main(["--algo", algo, "--track", "circuit", "--k", "8", "--seed", str(seed),
                          "--generations", str(args.generations), "--max-minutes", str(args.minutes),
                          "--max-steps", "1200", "--max-laps", "2", "--executor", args.executor,
-                         "--inputs", args.inputs, "--out", str(out), "--no-progress"]
+                         "--inputs", args.inputs, "--activation", args.activation, "--out", str(out), "--no-progress"]
                         + (["--shared-space"] if args.shared_space else [])
                         + ([] if args.hidden is None else ["--hidden", *map(str, args.hidden)]))
             summary = json.loads((out / "summary.json").read_text())
@@ -62,13 +65,13 @@ def main() -> None:
                                     int(lapped[0]["agent_steps"])) if lapped else None
             summary["lap_generations"] = len(lapped)
             rows.append(summary)
-    print("| algo | inputs | hidden | seed | generations | genomes evaluated | best fitness (m) | first clean lap: "
+    print("| algo | inputs | hidden | activation | seed | generations | genomes evaluated | best fitness (m) | first clean lap: "
           "generation, genomes, agent-steps | generations with a clean lap | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         first = "none" if r["first_lap"] is None else ", ".join(f"{v:,}" for v in r["first_lap"])
         hidden = "-".join(map(str, r["evaluator"]["hidden"]))
-        print(f"| {r['algo']} | {r['evaluator']['inputs']} | {hidden} | {r['seed']} | {r['generations']} | {r['evaluations']:,} | "
+        print(f"| {r['algo']} | {r['evaluator']['inputs']} | {hidden} | {r['evaluator']['activation']} | {r['seed']} | {r['generations']} | {r['evaluations']:,} | "
               f"{r['best_fitness']:.1f} | {first} | {r['lap_generations']} | {r['wall_s_this_session']:.0f} |")
 
 

@@ -233,6 +233,19 @@ def test_sigkill_then_resume_matches_uninterrupted(tmp_path):
     assert (full / "curve.png").stat().st_size > 0
 
 
+def test_evolve_activation_flag_reaches_the_controller(tmp_path):
+    """``evolve --activation tanh`` evolves tanh networks: recorded in the summary, and a
+    different run (other fitnesses) from the sigmoid default with the same seed."""
+    summaries = {}
+    for activation in ("sigmoid", "tanh"):
+        out = tmp_path / activation
+        subprocess.run(_evolve_cmd(out, 2) + ["--activation", activation], cwd=ROOT, check=True, capture_output=True)
+        summaries[activation] = json.loads((out / "summary.json").read_text())
+    assert summaries["tanh"]["evaluator"]["activation"] == "tanh"
+    assert summaries["sigmoid"]["evaluator"]["activation"] == "sigmoid"
+    assert summaries["tanh"]["best_fitness"] != summaries["sigmoid"]["best_fitness"]
+
+
 def test_corrupt_or_foreign_checkpoint_raises(tmp_path):
     ev = tiny()
     make = lambda: GA.preset("seed003", ev.n_params, np.random.default_rng(0), pop_size=4)  # noqa: E731

@@ -14,6 +14,7 @@ Algorithms (``--algo``):
   gene reset with p = 0.05), FeedForward(8, (64, 64), 2) on lasers7 with discrete actions,
   ghost cars (no car-car collisions), pop 10 by default.
 
+``--hidden`` and ``--activation`` change the network (default per ``--algo``, sigmoid units).
 ``--inputs centred`` feeds the network re-centred sensors
 (:mod:`baselines.controllers.inputs`) instead of race_v0's observation; with it ``rankga``
 drives clean laps of ``circuit`` (``docs/baselines/evolution.md``).
@@ -34,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.controllers.activations import ACTIVATIONS
 from baselines.controllers.inputs import RACE_INPUTS
 from baselines.evaluation.executors import KINDS, make_executor
 from baselines.evaluation.race import RaceEvaluator
@@ -65,6 +67,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--car-collisions", choices=("default", "on", "off"), default="default",
                    help="cars collide with each other (default: on for rankga, off for ga-seed003)")
     p.add_argument("--hidden", type=int, nargs="*", default=None, help="hidden layer widths (default per --algo)")
+    p.add_argument("--activation", choices=sorted(ACTIVATIONS), default="sigmoid",
+                   help="hidden and output units (default sigmoid, as seeds 000 and 003)")
     p.add_argument("--max-minutes", type=float, default=None,
                    help="stop after the generation that passes this wall-clock budget (rerun to continue)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -83,7 +87,7 @@ def build(args: argparse.Namespace):
     evaluator = RaceEvaluator(track=args.track, k=args.k, sensors=preset["sensors"], actions=preset["actions"],
                               crash=args.crash, car_collisions=collisions, max_steps=args.max_steps,
                               max_laps=args.max_laps, hidden=hidden, shared_space=args.shared_space,
-                              inputs=args.inputs)
+                              inputs=args.inputs, activation=args.activation)
     pop = preset["pop"] if args.pop is None else args.pop
     rng = np.random.default_rng(args.seed)
     if args.algo.startswith("rankga"):

@@ -28,6 +28,8 @@ import csv
 import json
 from pathlib import Path
 
+from baselines.controllers.activations import ACTIVATIONS
+from baselines.controllers.inputs import RACE_INPUTS
 from baselines.evaluation import evolve
 
 
@@ -37,9 +39,10 @@ def main() -> None:
     p.add_argument("--seeds", type=int, nargs="+", default=[0])
     p.add_argument("--minutes", type=float, default=9.0, help="wall-clock budget per run")
     p.add_argument("--generations", type=int, default=10000, help="upper bound on generations")
-    p.add_argument("--inputs", choices=("unit", "centred"), default="unit", help="network inputs (evolve --inputs)")
+    p.add_argument("--inputs", choices=RACE_INPUTS, default="unit", help="network inputs (evolve --inputs)")
     p.add_argument("--shared-space", action="store_true", help="a generation's races in one simulation (faster)")
-    p.add_argument("--activation", default="sigmoid", help="hidden and output units (evolve --activation)")
+    p.add_argument("--activation", choices=sorted(ACTIVATIONS), default="sigmoid",
+                   help="hidden and output units (evolve --activation)")
     p.add_argument("--hidden", type=int, nargs="*", default=None,
                    help="hidden layer widths (evolve --hidden; default per algo: rankga 10, ga-seed003 64 64)")
     p.add_argument("--executor", default="serial")

@@ -36,19 +36,22 @@ def run(actions: list[np.ndarray], races: int, spare: int, long_table: bool) -> 
     env = RaceVecEnv(dict(default_config("race_v0").env_kwargs), n_races=races, spare_races=spare)
     env.seed(0)
     env.reset()  # builds the culling table, outside the clock
+    sensing = env.sim.sensing  # cached per track: shared by every run of this process
     if long_table:
-        sensing = env.sim.sensing
         long_ = sensing.tables(CULL_RANGE)
         sensing.tables = lambda max_range: long_  # every ray through the 200 m table
     digest = hashlib.sha256()
     live = 0
-    start = time.process_time()
-    for action in actions:
-        live += int(env.live.sum())
-        env.step_async(action)
-        observations, *_ = env.step_wait()
-        digest.update(observations.tobytes())
-    seconds = time.process_time() - start
+    try:
+        start = time.process_time()
+        for action in actions:
+            live += int(env.live.sum())
+            env.step_async(action)
+            observations, *_ = env.step_wait()
+            digest.update(observations.tobytes())
+        seconds = time.process_time() - start
+    finally:
+        sensing.__dict__.pop("tables", None)  # the next run gets the class's method again
     return seconds / live * 1e6, digest.hexdigest()
 
 

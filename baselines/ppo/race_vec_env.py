@@ -110,6 +110,7 @@ class RaceVecEnv(VecEnv):
         if self.discrete:  # every (steer, throttle) pair's controls, row steer * n_throttle + throttle
             pairs = np.stack(np.meshgrid(*map(np.arange, act_space.nvec), indexing="ij"), axis=-1).reshape(-1, 2)
             self._pair_controls = action_controls("discrete", pairs)
+            self._pair_weights = np.array([act_space.nvec[1], 1])  # (steer, throttle) -> its row
         else:
             self._low, self._high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
         self.live = np.zeros(self.num_envs, dtype=bool)  # slot has a car that acts next step
@@ -189,7 +190,7 @@ class RaceVecEnv(VecEnv):
             batch = np.clip(batch, self._low, self._high)
         controls = np.zeros((self.sim.n, 4))
         if self.discrete:
-            pair = batch.astype(np.intp, copy=False) @ np.array([self.action_space.nvec[1], 1])
+            pair = batch.astype(np.intp, copy=False) @ self._pair_weights
             controls[self.slot_car[live]] = self._pair_controls[pair]
         else:
             controls[self.slot_car[live]] = action_controls(self.config.action_type, batch)

@@ -1,9 +1,10 @@
 """PPO training throughput on race_v0 beside PPO on a trivial env with the same spaces.
 
-Run: ``python benchmarks/ppo_throughput.py [--timesteps 65536] [--repeats 3] [--spare-copies 2]
-[--reset-below 4] [--batched-races 16] [--batched-n-steps 128] [--batched-spare 4]``
+Run: ``python benchmarks/ppo_throughput.py [--timesteps 131072] [--repeats 3] [--spare-copies 2]
+[--reset-below 4] [--batched-races 16] [--batched-n-steps 128] [--batched-spare 4 ...]
+[--no-default-layout]``
 
-Two slot layouts, each with its own trivial baseline, all in one process, alternating:
+Two slot layouts, each with its own trivial baselines, all in one process:
 
 1. The race_v0 default PPOConfig (``PPO_DEFAULTS["race_v0"]``: 2 copies x 8 cars, lasers7
    observations, MultiDiscrete([3, 3]) actions, 2 x 64 networks, one torch thread, 256 steps a
@@ -14,30 +15,41 @@ Two slot layouts, each with its own trivial baseline, all in one process, altern
      of cars that have crashed; episodes are not shortened) and ``--reset-below K`` (early
      reset: a copy resets once fewer than K of its 8 cars are running, the rest truncated);
    * :class:`RaceVecEnv` (``batched=True``: the 2 copies as 2 races of one simulation).
+   ``--no-default-layout`` skips it.
 2. ``--batched-races R`` copies (default 16; 0 skips the layout) as R races of one simulation
    (``batched=True, n_envs=R``, ``n_steps=--batched-n-steps``, default 128: 16384 rows a
-   rollout), alone and with ``--batched-spare M`` spare races (default 4: slot recycling, the
-   slots of crashed cars go to a new race as soon as 8 are free). This layout learns at least
-   as well per agent-step as the default (``benchmarks/ppo_race.py --batched --n-envs 16
-   --n-steps 128 --spare-copies 4``; figures in ``docs/baselines/ppo.md``).
+   rollout), alone and with each ``--batched-spare M`` spare races (default 4: slot
+   recycling, the slots of crashed cars go to a new race as soon as 8 are free). This layout
+   learns at least as well per agent-step as the default (``benchmarks/ppo_race.py --batched
+   --n-envs 16 --n-steps 128 --spare-copies 4``; figures in ``docs/baselines/ppo.md``).
 
 Trivial baselines, per layout: ``trivial`` is an env of 8 agents with the same spaces through
 the same ParallelEnvVecEnv (constant observations, never ends an agent early: PPO's own cost
 plus the adapter's); ``trivial arrays`` is a VecEnv that returns preallocated arrays (PPO's
-cost alone, the strictest peer). Figures, medians of ``--repeats``:
+cost alone, the strictest peer).
+
+The variants of a layout train side by side, interleaved: each *round* advances every
+variant by one rollout and its update, so the machine's slow and fast spells fall on all of
+them alike (other jobs change the CPU time of a measurement too, not only its wall time).
+``--timesteps`` is each variant's budget per repeat: the race's figures cover that much of a
+training run, from the random policy on. Early rollouts crash most cars within a few seconds,
+so their races end together; later some cars run to the time limit while others crash, and
+more rows wait. A budget of 1M slot-steps (``--timesteps 1048576``, about 2 minutes a variant)
+spans a whole run of the 16-race layout up to laps. Figures, over all rounds and repeats:
 
 * ``slot-steps/s``: SB3's timesteps per second (every slot, every step, waiting slots included);
 * ``agent-steps/s``: live agent-steps per second (the transitions PPO learns from);
 * ``cpu agent-steps/s``: the same per second of this process's CPU time (``time.process_time``;
-  one torch thread, so this is the single core's work). On a shared machine the CPU figure is
-  the steadier one: other jobs change the wall clock of one measurement but not its CPU time;
+  one torch thread, so this is the single core's work);
 * ``env share``: the part of the CPU time spent inside the env copies' ``step`` calls (for
-  RaceVecEnv: the simulation's step, observe and race restarts);
+  RaceVecEnv: the simulation's step, observe and race restarts); ``vecenv share``: inside the
+  VecEnv's ``step_wait`` (the env plus the adapter around it);
 * ratio = race agent-steps/s / trivial arrays agent-steps/s of the same layout (goal >= 0.8),
-  on wall and on CPU time.
+  on wall and on CPU time, with the per-repeat ratios and the median and quartiles of the
+  per-round ratios.
 
-Each env's first reset (race_v0 builds its sensor-culling tables, about 1 s) is done before
-the clock starts.
+Each env's first reset (race_v0 builds its sensor-culling tables, about 1 s) and one warm-up
+round per variant are done before the clock starts.
 """
 
 from __future__ import annotations
@@ -155,11 +167,8 @@ class LiveCounter(BaseCallback):
         return True
 
 
-def time_env_steps(vec_env) -> list[float]:
-    """Wrap the env's step calls to add their CPU seconds to the returned one-item list: each
-    env copy's ``step`` (ParallelEnvVecEnv), or the batched simulation's ``step``, ``observe``
-    and ``reset_races`` (RaceVecEnv)."""
-    spent = [0.0]
+def timed_calls(owner, names, spent: list[float]) -> None:
+    """Replace ``owner``'s methods ``names`` by wrappers that add their CPU seconds to ``spent[0]``."""
 
     def timed(call):
         def wrapper(*args):
@@ -171,35 +180,77 @@ def time_env_steps(vec_env) -> list[float]:
 
         return wrapper
 
-    if isinstance(vec_env, RaceVecEnv):
-        for name in ("step", "observe", "reset_races"):
-            setattr(vec_env.sim, name, timed(getattr(vec_env.sim, name)))
-    for env in getattr(vec_env, "envs", []):
-        env.step = timed(env.step)
-    return spent
+    for name in names:
+        setattr(owner, name, timed(getattr(owner, name)))
 
 
-def time_ppo(vec_env, config, timesteps: int) -> dict[str, float]:
-    model = build_model(vec_env, config)
-    vec_env.reset()  # warm-up: race_v0's first reset builds its sensor tables (~1 s), not timed
-    counter = LiveCounter()
-    env_cpu = time_env_steps(vec_env)
-    start, cpu0 = time.perf_counter(), time.process_time()
-    model.learn(total_timesteps=timesteps, callback=counter)
-    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu0
-    vec_env.close()
+class Measured:
+    """One variant's PPO, advanced one rollout and its update at a time (:meth:`round`), with
+    the CPU time of the round, of the env's own calls (``env``: each env copy's ``step``, or
+    the batched simulation's ``step``, ``observe`` and ``reset_races``) and of the VecEnv's
+    ``step_wait`` (``vecenv``: the env plus the adapter around it)."""
+
+    def __init__(self, vec_env, config):
+        self.model = build_model(vec_env, config)
+        vec_env.reset()  # warm-up: race_v0's first reset builds its sensor tables (~1 s)
+        self.vec_env = vec_env
+        self.counter = LiveCounter()
+        self.env_cpu, self.vecenv_cpu = [0.0], [0.0]
+        if isinstance(vec_env, RaceVecEnv):
+            timed_calls(vec_env.sim, ("step", "observe", "reset_races"), self.env_cpu)
+        for env in getattr(vec_env, "envs", []):
+            timed_calls(env, ("step",), self.env_cpu)
+        timed_calls(vec_env, ("step_wait",), self.vecenv_cpu)
+        self.rollout = config.n_steps * vec_env.num_envs
+        self.rounds: list[dict[str, float]] = []
+        self.round()  # warm-up round (torch's first passes, the first reset), not recorded
+        self.rounds.clear()
+
+    def round(self) -> None:
+        live0, slots0 = self.counter.live, self.model.num_timesteps
+        env0, vecenv0 = self.env_cpu[0], self.vecenv_cpu[0]
+        start, cpu0 = time.perf_counter(), time.process_time()
+        self.model.learn(total_timesteps=self.rollout, callback=self.counter, reset_num_timesteps=False)
+        self.rounds.append({
+            "wall": time.perf_counter() - start, "cpu": time.process_time() - cpu0,
+            "live": self.counter.live - live0, "slots": self.model.num_timesteps - slots0,
+            "env": self.env_cpu[0] - env0, "vecenv": self.vecenv_cpu[0] - vecenv0,
+        })
+
+    def totals(self) -> dict[str, float]:
+        return summarise(self.rounds)
+
+
+def summarise(rounds: list[dict[str, float]]) -> dict[str, float]:
+    """Rates and shares of the sums over ``rounds`` (see the module docstring)."""
+    total = {key: sum(r[key] for r in rounds) for key in rounds[0]}
     return {
-        "slot": model.num_timesteps / seconds,
-        "live": counter.live / seconds,
-        "cpu_live": counter.live / cpu,
-        "live_fraction": counter.live / model.num_timesteps,
-        "env_share": env_cpu[0] / cpu,
+        "slot": total["slots"] / total["wall"],
+        "live": total["live"] / total["wall"],
+        "cpu_live": total["live"] / total["cpu"],
+        "live_fraction": total["live"] / total["slots"],
+        "env_share": total["env"] / total["cpu"],
+        "vecenv_share": total["vecenv"] / total["cpu"],
     }
+
+
+def measure(makers: dict, config, timesteps: int) -> dict[str, Measured]:
+    """Every variant's PPO, interleaved: each round advances every variant by one rollout
+    (and its update), so the machine's slow and fast spells fall on all of them alike."""
+    runs = {name: Measured(make(config), config) for name, make in makers.items()}
+    n_rounds = max(1, timesteps // next(iter(runs.values())).rollout)
+    for _ in range(n_rounds):
+        for run in runs.values():
+            run.round()
+    for run in runs.values():
+        run.vec_env.close()
+    return runs
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int, default=65536, help="SB3 timesteps per measurement")
+    parser.add_argument("--timesteps", type=int, default=131072,
+                        help="SB3 timesteps per variant and repeat, in rounds of one rollout (default 131072)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--spare-copies", type=int, default=2,
                         help="also time race_v0 with ParallelEnvVecEnv(spare_copies=M) (0: skip; default 2)")
@@ -209,8 +260,11 @@ def main() -> None:
                         help="second layout: this many copies as races of one RaceVecEnv (0: skip; default 16)")
     parser.add_argument("--batched-n-steps", type=int, default=128,
                         help="rollout steps per slot of the second layout (default 128)")
-    parser.add_argument("--batched-spare", type=int, default=4,
-                        help="also time the second layout with this many spare races (slot recycling; 0: skip)")
+    parser.add_argument("--batched-spare", type=int, nargs="*", default=[4],
+                        help="also time the second layout with these many spare races (slot recycling; "
+                             "default 4; none or 0: skip)")
+    parser.add_argument("--default-layout", action=argparse.BooleanOptionalAction, default=True,
+                        help="time the first layout (PPO_DEFAULTS: 2 copies x 8 cars); --no-default-layout skips it")
     args = parser.parse_args()
     config = default_config("race_v0").replace(progress_bar=False)
     probe = race_v0.parallel_env(**config.env_kwargs)
@@ -233,42 +287,48 @@ def main() -> None:
         default_variants[f"race_v0 reset_below={args.reset_below}"] = (
             lambda cfg: make_vec_env("race_v0", cfg, reset_below=args.reset_below))
     default_variants["race_v0 batched (RaceVecEnv)"] = lambda cfg: make_vec_env("race_v0", cfg.replace(batched=True))
-    layouts = {f"{config.n_envs} copies x {n_cars} cars, n_steps {config.n_steps}": (config, default_variants)}
+    layouts = {}
+    if args.default_layout:
+        layouts[f"{config.n_envs} copies x {n_cars} cars, n_steps {config.n_steps}"] = (config, default_variants)
     if args.batched_races:
         races = args.batched_races
         batched = config.replace(batched=True, n_envs=races, n_steps=args.batched_n_steps)
         variants = {"race_v0 batched (RaceVecEnv)": lambda cfg: make_vec_env("race_v0", cfg)}
-        if args.batched_spare:
-            variants[f"race_v0 batched, spare_races={args.batched_spare}"] = (
-                lambda cfg: make_vec_env("race_v0", cfg, spare_copies=args.batched_spare))
+        for spare in filter(None, args.batched_spare):
+            variants[f"race_v0 batched, spare_races={spare}"] = (
+                lambda cfg, spare=spare: make_vec_env("race_v0", cfg, spare_copies=spare))
         layouts[f"{races} copies x {n_cars} cars, n_steps {batched.n_steps}"] = (batched, variants)
     for cfg, variants in layouts.values():
         variants["trivial"] = lambda cfg: trivial(cfg.replace(batched=False))
         variants["trivial arrays"] = trivial_arrays
 
-    print(f"PPO, obs {obs_space.shape}, actions {act_space}, {args.timesteps} timesteps x {args.repeats} repeats, medians:")
+    print(f"PPO, obs {obs_space.shape}, actions {act_space}, {args.timesteps} timesteps x {args.repeats} repeats, "
+          "variants interleaved rollout by rollout:")
     for layout, (cfg0, variants) in layouts.items():
-        results: dict[str, list[dict]] = {name: [] for name in variants}
+        runs: dict[str, list[Measured]] = {name: [] for name in variants}
         for repeat in range(args.repeats):
-            cfg = cfg0.replace(seed=repeat)
-            for name, make in variants.items():
-                results[name].append(time_ppo(make(cfg), cfg, args.timesteps))
-        print(f"\n{layout}:")
-        med = {name: {k: statistics.median(r[k] for r in rows) for k in rows[0]} for name, rows in results.items()}
-        width = max(len(name) for name in med)
-        for name, m in med.items():
+            for name, run in measure(variants, cfg0.replace(seed=repeat), args.timesteps).items():
+                runs[name].append(run)
+        n_rounds = sum(len(run.rounds) for run in runs["trivial arrays"])
+        print(f"\n{layout} ({n_rounds} rounds of one rollout each):")
+        totals = {name: summarise([r for run in rs for r in run.rounds]) for name, rs in runs.items()}
+        width = max(len(name) for name in totals)
+        for name, m in totals.items():
             print(f"  {name:{width}s}  slot-steps/s {m['slot']:6.0f}  agent-steps/s {m['live']:6.0f}  "
                   f"cpu agent-steps/s {m['cpu_live']:6.0f}  live fraction {m['live_fraction']:.2f}  "
-                  f"env share {m['env_share']:.2f}")
+                  f"env share {m['env_share']:.2f}  vecenv share {m['vecenv_share']:.2f}")
         peer = "trivial arrays"
-        for name in med:
+        for name in totals:
             if name.startswith("trivial"):
                 continue
-            per_repeat = [r["cpu_live"] / t["cpu_live"] for r, t in zip(results[name], results[peer])]
-            print(f"  ratio {name} / {peer}: agent-steps/s {med[name]['live'] / med[peer]['live']:.2f} (wall), "
-                  f"{med[name]['cpu_live'] / med[peer]['cpu_live']:.2f} (cpu; per repeat "
-                  f"{', '.join(f'{x:.2f}' for x in per_repeat)}), slot-steps/s "
-                  f"{med[name]['slot'] / med[peer]['slot']:.2f} (goal >= 0.80)")
+            per_repeat = [run.totals()["cpu_live"] / base.totals()["cpu_live"] for run, base in zip(runs[name], runs[peer])]
+            per_round = [(r["live"] / r["cpu"]) / (b["live"] / b["cpu"])
+                         for run, base in zip(runs[name], runs[peer]) for r, b in zip(run.rounds, base.rounds)]
+            q1, q2, q3 = statistics.quantiles(per_round, n=4) if len(per_round) > 1 else per_round * 3
+            print(f"  ratio {name} / {peer}: agent-steps/s {totals[name]['live'] / totals[peer]['live']:.2f} (wall), "
+                  f"{totals[name]['cpu_live'] / totals[peer]['cpu_live']:.2f} (cpu; per repeat "
+                  f"{', '.join(f'{x:.2f}' for x in per_repeat)}; per round median {q2:.2f}, quartiles "
+                  f"{q1:.2f}-{q3:.2f}), slot-steps/s {totals[name]['slot'] / totals[peer]['slot']:.2f} (goal >= 0.80)")
 
 
 if __name__ == "__main__":

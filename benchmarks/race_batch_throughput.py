@@ -1,20 +1,33 @@
-"""Env-only cost of PPO's batched races: RaceVecEnv steps with the lasers' own culling table
-beside the same steps with the 200 m table, in one run.
+"""Env-only cost of PPO's batched races, and what two of its speed-ups save, in one run.
 
-Run: ``python benchmarks/race_batch_throughput.py [--steps 2000] [--repeats 5] [--races 16]
-[--spare 4]``
+Run: ``python benchmarks/race_batch_throughput.py [--driver ppo] [--train-timesteps 1000000]
+[--steps 3000] [--repeats 5] [--races 16] [--spare 4]``
 
 The env is PPO's race_v0 (``PPO_DEFAULTS["race_v0"]``: 8 cars, lasers7, discrete actions) as
-``RaceVecEnv(n_races=--races, spare_races=--spare)``. One sequence of actions is drawn before
-the clock starts (steer uniform, throttle mostly "accelerate", so cars drive, crash and
-restart) and replayed for each variant, alternating, ``--repeats`` times:
+``RaceVecEnv(n_races=--races, spare_races=--spare)``. One sequence of actions is recorded
+before the clock starts and replayed for each variant, alternating, ``--repeats`` times:
 
-* ``laser table``: the default; the lasers (50 m) use their own culling table
-  (:data:`robo_arena.envs.race.track_sensing.SHORT_RANGE`);
-* ``200 m table``: the lasers use the torcs rangefinders' table, as before 2026-12-15.
+* ``--driver ppo`` (default): PPO trained first on the same batch (``PPO_DEFAULTS["race_v0"]``
+  with ``n_steps=128``, ``--train-timesteps`` slot-steps: about a minute, far enough for cars
+  that lap), then its sampled actions. As in training, the races drive much the same line,
+  close together, and restart together after the time limit;
+* ``--driver bbr``: the hand-coded race driver (:class:`baselines.bbr.race.RaceBBR`) with
+  ``--random-share`` (default 0.1) of its actions replaced by random ones;
+* ``--driver random``: steering uniform, throttle mostly "accelerate" (cars drive a little,
+  crash and restart; races soon drift apart).
 
-Both give the same observations bit for bit (the script checks), so the difference is the
-table alone. Figures: CPU microseconds per live agent-step (medians), and their ratio.
+Variants:
+
+* ``default``: as shipped;
+* ``one space``: all races in one pymunk space, as before 2026-12-15
+  (``simulation.RACES_PER_SPACE`` raised above the race count for that run); pymunk's broad
+  phase then pairs up the cars of different races that overlap;
+* ``200 m table``: the lasers (50 m) through the torcs rangefinders' culling table instead of
+  their own (:data:`robo_arena.envs.race.track_sensing.SHORT_RANGE`), as before 2026-12-15.
+
+Every variant gives the same observations bit for bit (the script checks), so a difference is
+the change alone. Figures: CPU microseconds per live agent-step (medians), and the ratio of
+``default`` to each other variant.
 """
 
 from __future__ import annotations
@@ -26,18 +39,67 @@ import time
 
 import numpy as np
 
+from baselines.bbr.race import RaceBBR
 from baselines.ppo.config import default_config
 from baselines.ppo.race_vec_env import RaceVecEnv
+from baselines.ppo.train import build_model
+from robo_arena.envs.race import simulation
 from robo_arena.envs.race.track_sensing import CULL_RANGE
 
+VARIANTS = ("default", "one space", "200 m table")
 
-def run(actions: list[np.ndarray], races: int, spare: int, long_table: bool) -> tuple[float, str]:
-    """(CPU us per live agent-step, digest of the observations) for one replay."""
+
+def make_env(races: int, spare: int) -> RaceVecEnv:
     env = RaceVecEnv(dict(default_config("race_v0").env_kwargs), n_races=races, spare_races=spare)
     env.seed(0)
-    env.reset()  # builds the culling table, outside the clock
+    return env
+
+
+def trained_policy(races: int, spare: int, timesteps: int):
+    """A PPO model trained on the batch for ``timesteps`` slot-steps (not timed)."""
+    env = make_env(races, spare)
+    config = default_config("race_v0").replace(batched=True, n_envs=races, n_steps=128, progress_bar=False)
+    model = build_model(env, config)
+    model.learn(total_timesteps=timesteps)
+    env.close()
+    return model
+
+
+def record_actions(driver: str, steps: int, races: int, spare: int, random_share: float = 0.1,
+                   train_timesteps: int = 1_000_000) -> list[np.ndarray]:
+    """The actions of ``steps`` steps of the driver (not timed)."""
+    model = trained_policy(races, spare, train_timesteps) if driver == "ppo" else None
+    env = make_env(races, spare)
+    observations = env.reset()
+    rng = np.random.default_rng(0)
+    bbr = RaceBBR("lasers7", "discrete")
+    actions = []
+    for _ in range(steps):
+        noise = np.stack([rng.integers(0, 3, env.num_envs), rng.choice(3, env.num_envs, p=[0.1, 0.85, 0.05])], axis=1)
+        if driver == "ppo":
+            action, _ = model.predict(observations, deterministic=False)
+        elif driver == "bbr":
+            action = np.where(rng.random((env.num_envs, 1)) < random_share, noise, bbr.act(observations))
+        else:
+            action = noise
+        actions.append(action)
+        env.step_async(action)
+        observations, *_ = env.step_wait()
+    return actions
+
+
+def run(actions: list[np.ndarray], races: int, spare: int, variant: str) -> tuple[float, str]:
+    """(CPU us per live agent-step, digest of the observations) for one replay."""
+    races_per_space = simulation.RACES_PER_SPACE
+    if variant == "one space":
+        simulation.RACES_PER_SPACE = races + spare
+    try:
+        env = make_env(races, spare)
+        env.reset()  # builds the culling table and the spaces, outside the clock
+    finally:
+        simulation.RACES_PER_SPACE = races_per_space
     sensing = env.sim.sensing  # cached per track: shared by every run of this process
-    if long_table:
+    if variant == "200 m table":
         long_ = sensing.tables(CULL_RANGE)
         sensing.tables = lambda max_range: long_  # every ray through the 200 m table
     digest = hashlib.sha256()
@@ -57,30 +119,35 @@ def run(actions: list[np.ndarray], races: int, spare: int, long_table: bool) -> 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--driver", choices=("ppo", "bbr", "random"), default="ppo")
+    parser.add_argument("--train-timesteps", type=int, default=1_000_000,
+                        help="--driver ppo: slot-steps of training before the actions are recorded")
+    parser.add_argument("--random-share", type=float, default=0.1,
+                        help="share of the bbr driver's actions replaced by random ones (default 0.1)")
+    parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--races", type=int, default=16)
     parser.add_argument("--spare", type=int, default=4)
     args = parser.parse_args()
-    slots = args.races * default_config("race_v0").env_kwargs.get("n_cars", 8)
-    rng = np.random.default_rng(0)
-    actions = [np.stack([rng.integers(0, 3, slots), rng.choice(3, slots, p=[0.1, 0.85, 0.05])], axis=1)
-               for _ in range(args.steps)]
-    results: dict[str, list[float]] = {"laser table": [], "200 m table": []}
+    actions = record_actions(args.driver, args.steps, args.races, args.spare, args.random_share,
+                             args.train_timesteps)
+    results: dict[str, list[float]] = {name: [] for name in VARIANTS}
     digests = set()
     for _ in range(args.repeats):
         for name in results:
-            us, digest = run(actions, args.races, args.spare, long_table=name == "200 m table")
+            us, digest = run(actions, args.races, args.spare, name)
             results[name].append(us)
             digests.add(digest)
     if len(digests) != 1:
-        raise SystemExit("the two tables gave different observations")
-    print(f"RaceVecEnv, {args.races} races + {args.spare} spare, {args.steps} steps x {args.repeats} repeats; "
-          "CPU us per live agent-step (median; per repeat):")
+        raise SystemExit("the variants gave different observations")
+    print(f"RaceVecEnv, {args.races} races + {args.spare} spare, driver {args.driver}, {args.steps} steps x "
+          f"{args.repeats} repeats, {simulation.RACES_PER_SPACE} races a space by default; CPU us per live "
+          "agent-step (median; per repeat):")
     for name, values in results.items():
         print(f"  {name:12s} {statistics.median(values):6.2f}  ({', '.join(f'{v:.2f}' for v in values)})")
-    ratio = statistics.median(results["laser table"]) / statistics.median(results["200 m table"])
-    print(f"  ratio laser table / 200 m table: {ratio:.2f} (identical observations)")
+    default = statistics.median(results["default"])
+    for name in VARIANTS[1:]:
+        print(f"  ratio default / {name}: {default / statistics.median(results[name]):.2f} (identical observations)")
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ from baselines.ppo.train import load, make_vec_env, save, train_ppo
 from baselines.ppo.vec_env import ParallelEnvVecEnv
 from robo_arena import race_v0
 from robo_arena.envs.race.config import RaceConfig
-from robo_arena.envs.race.simulation import RaceSimulation
+from robo_arena.envs.race.simulation import RACES_PER_SPACE, RaceSimulation
 from robo_arena.sim.parallel_env import simulation_calls
 
 LASERS = dict(track="circuit", sensors="lasers7", action_type="discrete", reward="progress", car_collisions=False)
@@ -26,28 +26,31 @@ def _controls(rng: np.random.Generator, n: int) -> np.ndarray:
     return controls
 
 
-def test_identically_driven_races_equal_a_lone_race():
-    """Three colliding 4-car races driven alike are three bit-identical copies of the lone race:
-    no car collides with, or senses, a car of another race (they sit on top of each other)."""
+@pytest.mark.parametrize("n_races", [3, RACES_PER_SPACE + 2])
+def test_identically_driven_races_equal_a_lone_race(n_races):
+    """Colliding 4-car races driven alike are bit-identical copies of the lone race: no car
+    collides with, or senses, a car of another race (they sit on top of each other), whether
+    the races share a pymunk space or not (more than RACES_PER_SPACE races use two)."""
     config = RaceConfig(n_cars=4, sensors="torcs", car_collisions=True, max_laps=1)
-    lone, batch = RaceSimulation(config), RaceSimulation(config, n_races=3)
+    lone, batch = RaceSimulation(config), RaceSimulation(config, n_races=n_races)
     lone.reset(np.random.default_rng(1))
     batch.reset(np.random.default_rng(1))
+    assert len(batch.spaces) == -(-n_races // RACES_PER_SPACE)
     rng = np.random.default_rng(0)
     crashes = 0
     for _ in range(400):
         controls = _controls(rng, 4)
         events_lone = lone.step(controls)
-        events_batch = batch.step(np.tile(controls, (3, 1)))
+        events_batch = batch.step(np.tile(controls, (n_races, 1)))
         crashes += int(events_lone.crashed.sum())
-        assert np.array_equal(np.tile(lone.observe(), (3, 1)), batch.observe())
-        assert np.array_equal(np.tile(events_lone.reward, 3), events_batch.reward)
-        assert np.array_equal(np.tile(lone.race_positions(), 3), batch.race_positions())
-        assert np.array_equal(np.tile(lone.race_distance(), 3), batch.race_distance())
+        assert np.array_equal(np.tile(lone.observe(), (n_races, 1)), batch.observe())
+        assert np.array_equal(np.tile(events_lone.reward, n_races), events_batch.reward)
+        assert np.array_equal(np.tile(lone.race_positions(), n_races), batch.race_positions())
+        assert np.array_equal(np.tile(lone.race_distance(), n_races), batch.race_distance())
         rows = np.flatnonzero(batch.alive)[::2]  # a subset's sensors equal the full call's rows
         assert np.array_equal(batch.observe(rows), batch.observe()[rows])
     assert crashes >= 2  # the comparison covered crashes
-    assert np.array_equal(batch.race_steps, [400, 400, 400])
+    assert np.array_equal(batch.race_steps, [400] * n_races)
 
 
 def test_reset_races_restarts_only_those_races():
@@ -76,9 +79,8 @@ def test_batched_simulation_arguments_are_checked():
         RaceSimulation(RaceConfig(), n_races=0)
     with pytest.raises(ValueError, match="one fixed track"):
         RaceSimulation(RaceConfig(track="random"), n_races=2)
-    with pytest.raises(ValueError, match="at most 30 races"):
-        RaceSimulation(RaceConfig(n_cars=2, car_collisions=True), n_races=31)
-    RaceSimulation(RaceConfig(n_cars=2, car_collisions=False), n_races=31)  # ghost cars: any number
+    # one collision category per race of a space: any number of colliding races fits
+    RaceSimulation(RaceConfig(n_cars=2, car_collisions=True), n_races=31).reset(np.random.default_rng(0))
 
 
 def test_vec_env_with_one_race_matches_the_parallel_env_adapter():

@@ -130,7 +130,7 @@ _VELOCITY_FIELDS = pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.AN
 
 
 class BodyStates:
-    """Batched access to the dynamic bodies of one space.
+    """Batched access to the dynamic bodies of one space, or of several spaces in turn.
 
     pymunk's batch API visits the dynamic bodies in the order they were added, then the
     static ones. ``read()`` returns an (n_dynamic, 6) float64 array of
@@ -138,23 +138,42 @@ class BodyStates:
     ``vx, vy, omega``. Removing a body from the space reorders pymunk's array, so
     simulations that use this class keep their bodies in the space for the whole episode
     (a retired robot is parked: its shapes stop colliding and its velocity is held at 0).
+
+    With a list of spaces (and a list of their dynamic body counts), the rows are the first
+    space's dynamic bodies, then the second's, and so on; a read is still one buffer.
     """
 
-    def __init__(self, space: pymunk.Space, n_dynamic: int):
-        self.space = space
-        self.n_dynamic = n_dynamic
+    def __init__(self, space: pymunk.Space | list[pymunk.Space], n_dynamic: int | list[int]):
+        self.spaces = [space] if isinstance(space, pymunk.Space) else list(space)
+        counts = [n_dynamic] if isinstance(space, pymunk.Space) else [int(n) for n in n_dynamic]
+        if len(counts) != len(self.spaces):
+            raise ValueError(f"BodyStates: {len(self.spaces)} spaces but {len(counts)} dynamic body counts")
+        self.space = self.spaces[0]
+        self.n_dynamic = sum(counts)
         self._read_buffer = pymunk.batch.Buffer()
-        self._write_buffer = pymunk.batch.Buffer()
-        n_bodies = sum(1 for _ in space.bodies) + 1  # + the space's own static body
-        self._write_rows = np.zeros((n_bodies, 3))
-        self._write_buffer.set_float_buf(self._write_rows.reshape(-1))
+        self._writes: list[tuple[pymunk.Space, pymunk.batch.Buffer, np.ndarray, int, int]] = []
+        dynamic_rows, row = [], 0
+        for space, count in zip(self.spaces, counts):
+            n_bodies = sum(1 for _ in space.bodies) + 1  # + the space's own static body
+            rows = np.zeros((n_bodies, 3))
+            buffer = pymunk.batch.Buffer()
+            buffer.set_float_buf(rows.reshape(-1))
+            start = len(dynamic_rows)
+            self._writes.append((space, buffer, rows, start, start + count))
+            dynamic_rows.extend(range(row, row + count))
+            row += n_bodies
+        self._dynamic_rows = np.asarray(dynamic_rows, dtype=np.intp)  # rows of a read's buffer
 
     def read(self) -> np.ndarray:
         self._read_buffer.clear()
-        pymunk.batch.get_space_bodies(self.space, _STATE_FIELDS, self._read_buffer)
+        for space in self.spaces:
+            pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
         rows = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 6)
-        return rows[: self.n_dynamic].copy()
+        if len(self.spaces) == 1:
+            return rows[: self.n_dynamic].copy()
+        return rows.take(self._dynamic_rows, axis=0)
 
     def write_velocities(self, velocities: np.ndarray) -> None:
-        self._write_rows[: self.n_dynamic] = velocities
-        pymunk.batch.set_space_bodies(self.space, _VELOCITY_FIELDS, self._write_buffer)
+        for space, buffer, rows, start, stop in self._writes:
+            rows[: stop - start] = velocities[start:stop]
+            pymunk.batch.set_space_bodies(space, _VELOCITY_FIELDS, buffer)

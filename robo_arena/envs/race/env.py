@@ -210,20 +210,20 @@ def action_controls(action_type: str, batch: np.ndarray) -> np.ndarray:
 
 def car_infos(sim: RaceSimulation, rows: list[int]) -> list[dict]:
     """The info dicts (see :class:`RaceEnv`'s docstring) of the cars in ``rows``."""
+    index = np.asarray(rows, dtype=np.intp)
     columns = zip(
-        sim.lap.tolist(),
-        sim.clean_laps.tolist(),
-        sim.distance().tolist(),
-        sim.race_distance().tolist(),
-        sim.damage.tolist(),
-        sim.crashed.tolist(),
-        sim.finished.tolist(),
-        sim.race_positions().tolist(),
+        rows,
+        sim.lap[index].tolist(),
+        sim.clean_laps[index].tolist(),
+        sim.distance()[index].tolist(),
+        sim.race_distance()[index].tolist(),
+        sim.damage[index].tolist(),
+        sim.crashed[index].tolist(),
+        sim.finished[index].tolist(),
+        sim.race_positions(index).tolist(),
     )
-    table = list(columns)
     infos = []
-    for i in rows:
-        lap, clean, distance, race_distance, damage, crashed, finished, position = table[i]
+    for i, lap, clean, distance, race_distance, damage, crashed, finished, position in columns:
         infos.append({
             "lap": lap,
             "lap_times": list(sim.lap_times[i]),

@@ -1,19 +1,22 @@
 """The race simulation: cars on a walled track, indexed by integer, no PettingZoo.
 
 :class:`RaceSimulation` owns the pymunk space (rebuilt on every reset, so that a reset with a
-seed always starts from the same solver state), the per-car arrays and the lap, crash and
-reward book-keeping. Controllers and tests can drive it directly with an (n, 4) control
-array; :mod:`robo_arena.envs.race.env` adapts it to the PettingZoo parallel API.
+seed always starts from the same solver state; a batch of many races has several), the
+per-car arrays and the lap, crash and reward book-keeping. Controllers and tests can drive it
+directly with an (n, 4) control array; :mod:`robo_arena.envs.race.env` adapts it to the
+PettingZoo parallel API.
 
 ``RaceSimulation(config, n_races=R)`` runs R independent races of ``config.n_cars`` cars side
-by side in one space (cars ``r * n_cars .. (r + 1) * n_cars - 1`` are race r): one pymunk step,
-one dynamics call and one sensor call for all of them, which is what makes many small races
-cheap (the per-step cost is mostly per call, not per car). Cars of different races never
-collide or sense each other; each race has its own grid, step count, laps and positions, and
-:meth:`RaceSimulation.reset_races` restarts some races while the others go on. One thing is
-shared: the physics sub-step count of a control step follows the fastest car of all races, so
-a race of a batch is not bit-identical to the same race run alone (it is when every race of
-the batch is driven alike, e.g. R = 1).
+by side (cars ``r * n_cars .. (r + 1) * n_cars - 1`` are race r): one dynamics call, one sensor
+call and one batch read of the physics state for all of them, which is what makes many small
+races cheap (the per-step cost is mostly per call, not per car). The races lie on top of each
+other on one track, :data:`RACES_PER_SPACE` of them to a pymunk space. Cars of different races
+never collide or sense each other; each race has its own grid, step count, laps and
+positions, and :meth:`RaceSimulation.reset_races` restarts some races while the others go on.
+One thing is shared: the physics sub-step count of a control step follows the fastest car of
+all races, so a race of a batch is not bit-identical to the same race run alone (it is when
+every race of the batch is driven alike, e.g. R = 1; tested with the races in one space and
+in two).
 
 Every ``reset``, ``reset_races`` and ``step`` counts as a simulation call
 (:func:`robo_arena.sim.parallel_env.simulation_calls`), however the simulation is driven, so
@@ -47,8 +50,17 @@ DAMAGE_IMPULSE_THRESHOLD = 600.0  # N s in one sub-step below which a contact do
 GRID_FRONT_GAP = 6.0  # m, from the start line back to the first car on the grid
 GRID_ROW_SPACING = 8.0  # m, between grid rows (two cars per row, staggered)
 NO_CATEGORY = pymunk.ShapeFilter(categories=0, mask=0)
-FIRST_RACE_BIT = 2  # collision-category bits 2..31 tell the races of a batch apart
-MAX_COLLIDING_RACES = 32 - FIRST_RACE_BIT  # races per batch with car_collisions=True
+FIRST_RACE_BIT = 2  # collision-category bits 2..31 tell the races of one space apart
+RACE_BITS = 32 - FIRST_RACE_BIT  # colliding races one space can keep apart
+RACES_PER_SPACE = 4
+"""Races of a batch that share one pymunk space (each further group of races gets its own).
+pymunk's broad phase pairs every two cars whose boxes overlap, whether or not their filters
+let them collide, and races driven by one policy lie on top of each other. Replaying a
+trained PPO policy's actions through 16 + 4 races, the space steps of a control step (two
+physics sub-steps) cost about 300 us with all races in one space, 137 us in spaces of 4 races
+and 146 us with a space per race (each space step has a fixed cost); the whole step went from
+about 1,115 to 946 us. ``benchmarks/race_batch_throughput.py`` compares one space with this.
+"""
 
 
 @dataclass
@@ -71,11 +83,6 @@ class RaceSimulation:
             raise ValueError(
                 "n_races > 1 needs one fixed track for every race (track='random' draws a new track at "
                 "each reset); pass a named track or a Track"
-            )
-        if n_races > MAX_COLLIDING_RACES and config.car_collisions and config.n_cars > 1:
-            raise ValueError(
-                f"n_races={n_races} with car_collisions=True: at most {MAX_COLLIDING_RACES} races of "
-                "colliding cars fit in one space (one collision category each); use fewer races or ghost cars"
             )
         self.config = config
         self.spec = spec
@@ -149,10 +156,11 @@ class RaceSimulation:
             # (Only the shape: removing a body would reorder pymunk's body array.)
             # And a position update of 0 s, which clears the body's bias velocity (the
             # solver's push out of the wall at the crash, else applied in the next sub-step).
-            shape = self.shapes[index]
-            self.space.remove(shape)
-            shape.filter = self.car_filters[self.race[index]]
-            self.space.add(shape)
+            shape, race = self.shapes[index], self.race[index]
+            space = self.spaces[self.space_of_race[race]]
+            space.remove(shape)
+            shape.filter = self.car_filters[race]
+            space.add(shape)
             pymunk.Body.update_position(self.bodies[index], 0.0)
             self.lap_times[index] = []
         self.alive[cars] = True
@@ -187,34 +195,45 @@ class RaceSimulation:
             self._retire(cars)
 
     def _build_space(self) -> None:
-        config, spec = self.config, self.spec
-        self.space = make_space()
+        """One pymunk space per group of :data:`RACES_PER_SPACE` races, each with the walls."""
+        config, spec, k = self.config, self.spec, self.cars_per_race
         seg_a, seg_b = self.track.simplified_wall_segments()
-        add_static_segments(self.space, seg_a, seg_b, WALL_RADIUS, category=WALL, friction=0.3)
         if self.n_races == 1:
             car_mask = WALL | (ROBOT if config.car_collisions else 0)
             self.car_filters = [pymunk.ShapeFilter(categories=ROBOT, mask=car_mask)]
-        else:  # one category bit per race: a car collides with the walls and its own race's cars
-            bits = [1 << (FIRST_RACE_BIT + r % MAX_COLLIDING_RACES) for r in range(self.n_races)]
+        else:  # one category bit per race of a space: a car collides with the walls and its own race's cars
+            if config.car_collisions and min(RACES_PER_SPACE, self.n_races) > RACE_BITS:
+                raise ValueError(f"RACES_PER_SPACE={RACES_PER_SPACE}: at most {RACE_BITS} races of colliding "
+                                 "cars fit in one space (one collision category each)")
+            bits = [1 << (FIRST_RACE_BIT + r % RACES_PER_SPACE % RACE_BITS) for r in range(self.n_races)]
             self.car_filters = [
                 pymunk.ShapeFilter(categories=bit, mask=WALL | (bit if config.car_collisions else 0)) for bit in bits
             ]
         self.bodies: list[pymunk.Body] = []
         self.shapes: list[pymunk.Poly] = []
-        for race in self.race.tolist():
-            body = pymunk.Body(spec.mass, spec.moment)
-            core = (spec.length - 2 * CAR_RADIUS, spec.width - 2 * CAR_RADIUS)
-            shape = pymunk.Poly.create_box(body, core, CAR_RADIUS)  # outer size: length x width
-            shape.friction = 0.5
-            shape.elasticity = 0.1
-            shape.collision_type = ROBOT
-            shape.filter = self.car_filters[race]
-            self.space.add(body, shape)
-            self.bodies.append(body)
-            self.shapes.append(shape)
+        self.spaces: list[pymunk.Space] = []
+        self.space_of_race = np.arange(self.n_races) // RACES_PER_SPACE
+        for first in range(0, self.n_races, RACES_PER_SPACE):
+            space = make_space()
+            add_static_segments(space, seg_a, seg_b, WALL_RADIUS, category=WALL, friction=0.3)
+            for race in range(first, min(first + RACES_PER_SPACE, self.n_races)):
+                for _ in range(k):
+                    body = pymunk.Body(spec.mass, spec.moment)
+                    core = (spec.length - 2 * CAR_RADIUS, spec.width - 2 * CAR_RADIUS)
+                    shape = pymunk.Poly.create_box(body, core, CAR_RADIUS)  # outer size: length x width
+                    shape.friction = 0.5
+                    shape.elasticity = 0.1
+                    shape.collision_type = ROBOT
+                    shape.filter = self.car_filters[race]
+                    space.add(body, shape)
+                    self.bodies.append(body)
+                    self.shapes.append(shape)
+            self.spaces.append(space)
         self.body_index = {body: i for i, body in enumerate(self.bodies)}
-        self.contacts = ContactLog(self.space, [(ROBOT, WALL), (ROBOT, ROBOT)])
-        self.states = BodyStates(self.space, self.n)
+        self.contacts = [ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)]) for space in self.spaces]
+        cars_per_space = RACES_PER_SPACE * k
+        counts = [min(cars_per_space, self.n - first) for first in range(0, self.n, cars_per_space)]
+        self.states = BodyStates(self.spaces, counts)  # rows in car order, space after space
 
     def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None) -> None:
         """Put the cars of ``races`` (default all) at the start, at rest."""
@@ -273,8 +292,9 @@ class RaceSimulation:
             if parked is not None:
                 new_state[parked] = 0.0
             self.states.write_velocities(new_state)
-            self.space.step(dt)
-            if not self.contacts.contacts:
+            for space in self.spaces:
+                space.step(dt)
+            if not any(log.contacts for log in self.contacts):
                 continue
             touched = self._handle_contacts()
             if touched.any():
@@ -295,7 +315,8 @@ class RaceSimulation:
     def _handle_contacts(self) -> np.ndarray:
         """Mark the cars that touched something in the last physics step; add damage."""
         touched = np.zeros(self.n, bool)
-        for contact in self.contacts.drain():
+        contacts = [contact for log in self.contacts for contact in log.drain()]  # space after space
+        for contact in contacts:
             for body in (contact.body_a, contact.body_b):
                 index = self.body_index.get(body)
                 if index is not None and self.alive[index]:
@@ -385,14 +406,15 @@ class RaceSimulation:
         sensor noise the draws then differ from a full call's)."""
         return observe_races([self], rows)
 
-    def race_positions(self) -> np.ndarray:
+    def race_positions(self, rows: np.ndarray | None = None) -> np.ndarray:
         """(n,) 1-based race positions by distance covered, within each car's race (ties share
-        the better place)."""
-        order = -self.net_distance
-        ahead = order[None, :] < order[:, None]
-        if self.n_races > 1:
-            ahead &= self.race[None, :] == self.race[:, None]
-        return 1 + ahead.sum(axis=1)
+        the better place); or those of the cars ``rows`` only."""
+        order = -self.net_distance.reshape(self.n_races, self.cars_per_race)  # per race, car order
+        if rows is None:
+            return 1 + (order[:, None, :] < order[:, :, None]).sum(axis=2).reshape(-1)
+        rows = np.asarray(rows, dtype=np.intp)
+        mine = order.reshape(-1)[rows]
+        return 1 + (order[self.race[rows]] < mine[:, None]).sum(axis=1)
 
     def distance(self) -> np.ndarray:
         """(n,) metres covered along the centreline since the start (net of reversing)."""

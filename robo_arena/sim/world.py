@@ -161,7 +161,9 @@ class BodyStates:
             start = len(dynamic_rows)
             self._writes.append((space, buffer, rows, start, start + count))
             dynamic_rows.extend(range(row, row + count))
-            row += n_bodies
+            self._read_buffer.clear()  # rows this space adds to a read (its static body only if it has shapes)
+            pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
+            row += len(self._read_buffer.float_buf()) // (6 * 8)
         self._dynamic_rows = np.asarray(dynamic_rows, dtype=np.intp)  # rows of a read's buffer
 
     def read(self) -> np.ndarray:

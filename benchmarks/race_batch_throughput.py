@@ -27,7 +27,8 @@ Variants:
 
 Every variant gives the same observations bit for bit (the script checks), so a difference is
 the change alone. Figures: CPU microseconds per live agent-step (medians), and the ratio of
-``default`` to each other variant.
+``default`` to each other variant; and the CPU microseconds of pymunk's space steps per
+control step (what ``one space`` changes; steadier than the total on a shared machine).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import statistics
 import time
 
 import numpy as np
+import pymunk
 
 from baselines.bbr.race import RaceBBR
 from baselines.ppo.config import default_config
@@ -88,8 +90,9 @@ def record_actions(driver: str, steps: int, races: int, spare: int, random_share
     return actions
 
 
-def run(actions: list[np.ndarray], races: int, spare: int, variant: str) -> tuple[float, str]:
-    """(CPU us per live agent-step, digest of the observations) for one replay."""
+def run(actions: list[np.ndarray], races: int, spare: int, variant: str) -> tuple[float, float, str]:
+    """(CPU us per live agent-step, CPU us of space steps per control step, digest of the
+    observations) for one replay."""
     races_per_space = simulation.RACES_PER_SPACE
     if variant == "one space":
         simulation.RACES_PER_SPACE = races + spare
@@ -104,6 +107,14 @@ def run(actions: list[np.ndarray], races: int, spare: int, variant: str) -> tupl
         sensing.tables = lambda max_range: long_  # every ray through the 200 m table
     digest = hashlib.sha256()
     live = 0
+    space_step, physics = pymunk.Space.step, [0.0]
+
+    def timed_space_step(space, dt):
+        t0 = time.process_time()
+        space_step(space, dt)
+        physics[0] += time.process_time() - t0
+
+    pymunk.Space.step = timed_space_step
     try:
         start = time.process_time()
         for action in actions:
@@ -113,8 +124,9 @@ def run(actions: list[np.ndarray], races: int, spare: int, variant: str) -> tupl
             digest.update(observations.tobytes())
         seconds = time.process_time() - start
     finally:
+        pymunk.Space.step = space_step
         sensing.__dict__.pop("tables", None)  # the next run gets the class's method again
-    return seconds / live * 1e6, digest.hexdigest()
+    return seconds / live * 1e6, physics[0] / len(actions) * 1e6, digest.hexdigest()
 
 
 def main() -> None:
@@ -132,11 +144,13 @@ def main() -> None:
     actions = record_actions(args.driver, args.steps, args.races, args.spare, args.random_share,
                              args.train_timesteps)
     results: dict[str, list[float]] = {name: [] for name in VARIANTS}
+    physics: dict[str, list[float]] = {name: [] for name in VARIANTS}
     digests = set()
     for _ in range(args.repeats):
         for name in results:
-            us, digest = run(actions, args.races, args.spare, name)
+            us, space_us, digest = run(actions, args.races, args.spare, name)
             results[name].append(us)
+            physics[name].append(space_us)
             digests.add(digest)
     if len(digests) != 1:
         raise SystemExit("the variants gave different observations")
@@ -144,7 +158,8 @@ def main() -> None:
           f"{args.repeats} repeats, {simulation.RACES_PER_SPACE} races a space by default; CPU us per live "
           "agent-step (median; per repeat):")
     for name, values in results.items():
-        print(f"  {name:12s} {statistics.median(values):6.2f}  ({', '.join(f'{v:.2f}' for v in values)})")
+        print(f"  {name:12s} {statistics.median(values):6.2f}  ({', '.join(f'{v:.2f}' for v in values)}); "
+              f"space steps {statistics.median(physics[name]):4.0f} us a control step")
     default = statistics.median(results["default"])
     for name in VARIANTS[1:]:
         print(f"  ratio default / {name}: {default / statistics.median(results[name]):.2f} (identical observations)")

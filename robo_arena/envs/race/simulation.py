@@ -56,10 +56,9 @@ RACES_PER_SPACE = 4
 """Races of a batch that share one pymunk space (each further group of races gets its own).
 pymunk's broad phase pairs every two cars whose boxes overlap, whether or not their filters
 let them collide, and races driven by one policy lie on top of each other. Replaying a
-trained PPO policy's actions through 16 + 4 races, the space steps of a control step (two
-physics sub-steps) cost about 300 us with all races in one space, 137 us in spaces of 4 races
-and 146 us with a space per race (each space step has a fixed cost); the whole step went from
-about 1,115 to 946 us. ``benchmarks/race_batch_throughput.py`` compares one space with this.
+trained PPO policy through 16 + 4 races (``benchmarks/race_batch_throughput.py``), the space
+steps of a control step cost 146 us in spaces of 4 races against 233 us in one space; a space
+per race costs about as much as 4 to a space, since each space step has a fixed cost.
 """
 
 

@@ -163,7 +163,7 @@ class BodyStates:
             dynamic_rows.extend(range(row, row + count))
             self._read_buffer.clear()  # rows this space adds to a read (its static body only if it has shapes)
             pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
-            row += len(self._read_buffer.float_buf()) // (6 * 8)
+            row += np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).size // 6
         self._dynamic_rows = np.asarray(dynamic_rows, dtype=np.intp)  # rows of a read's buffer
 
     def read(self) -> np.ndarray:

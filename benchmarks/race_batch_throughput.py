@@ -77,13 +77,13 @@ def record_actions(driver: str, steps: int, races: int, spare: int, random_share
     bbr = RaceBBR("lasers7", "discrete")
     actions = []
     for _ in range(steps):
-        noise = np.stack([rng.integers(0, 3, env.num_envs), rng.choice(3, env.num_envs, p=[0.1, 0.85, 0.05])], axis=1)
         if driver == "ppo":
             action, _ = model.predict(observations, deterministic=False)
-        elif driver == "bbr":
-            action = np.where(rng.random((env.num_envs, 1)) < random_share, noise, bbr.act(observations))
         else:
-            action = noise
+            noise = np.stack([rng.integers(0, 3, env.num_envs), rng.choice(3, env.num_envs, p=[0.1, 0.85, 0.05])],
+                             axis=1)
+            action = np.where(rng.random((env.num_envs, 1)) < random_share, noise, bbr.act(observations)) \
+                if driver == "bbr" else noise
         actions.append(action)
         env.step_async(action)
         observations, *_ = env.step_wait()

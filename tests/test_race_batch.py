@@ -49,6 +49,7 @@ def test_identically_driven_races_equal_a_lone_race(n_races):
         assert np.array_equal(np.tile(lone.race_distance(), n_races), batch.race_distance())
         rows = np.flatnonzero(batch.alive)[::2]  # a subset's sensors equal the full call's rows
         assert np.array_equal(batch.observe(rows), batch.observe()[rows])
+        assert np.array_equal(batch.race_positions(rows), batch.race_positions()[rows])
     assert crashes >= 2  # the comparison covered crashes
     assert np.array_equal(batch.race_steps, [400] * n_races)
 

@@ -154,16 +154,18 @@ class BodyStates:
         self._writes: list[tuple[pymunk.Space, pymunk.batch.Buffer, np.ndarray, int, int]] = []
         dynamic_rows, row = [], 0
         for space, count in zip(self.spaces, counts):
-            n_bodies = sum(1 for _ in space.bodies) + 1  # + the space's own static body
-            rows = np.zeros((n_bodies, 3))
+            # The bodies the batch API visits in this space (its static body only if it holds
+            # shapes): the rows it adds to a read, and the records a write must hold.
+            self._read_buffer.clear()
+            pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
+            n_visited = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).size // 6
+            rows = np.zeros((n_visited, 3))
             buffer = pymunk.batch.Buffer()
             buffer.set_float_buf(rows.reshape(-1))
             start = len(dynamic_rows)
             self._writes.append((space, buffer, rows, start, start + count))
             dynamic_rows.extend(range(row, row + count))
-            self._read_buffer.clear()  # rows this space adds to a read (its static body only if it has shapes)
-            pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
-            row += np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).size // 6
+            row += n_visited
         self._dynamic_rows = np.asarray(dynamic_rows, dtype=np.intp)  # rows of a read's buffer
 
     def read(self) -> np.ndarray:

@@ -212,6 +212,7 @@ class RaceSimulation:
         self.shapes: list[pymunk.Poly] = []
         self.spaces: list[pymunk.Space] = []
         self.space_of_race = np.arange(self.n_races) // RACES_PER_SPACE
+        cars_per_space: list[int] = []
         for first in range(0, self.n_races, RACES_PER_SPACE):
             space = make_space()
             add_static_segments(space, seg_a, seg_b, WALL_RADIUS, category=WALL, friction=0.3)
@@ -228,11 +229,10 @@ class RaceSimulation:
                     self.bodies.append(body)
                     self.shapes.append(shape)
             self.spaces.append(space)
+            cars_per_space.append(len(self.bodies) - sum(cars_per_space))
         self.body_index = {body: i for i, body in enumerate(self.bodies)}
         self.contacts = [ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)]) for space in self.spaces]
-        cars_per_space = RACES_PER_SPACE * k
-        counts = [min(cars_per_space, self.n - first) for first in range(0, self.n, cars_per_space)]
-        self.states = BodyStates(self.spaces, counts)  # rows in car order, space after space
+        self.states = BodyStates(self.spaces, cars_per_space)  # rows in car order, space after space
 
     def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None) -> None:
         """Put the cars of ``races`` (default all) at the start, at rest."""

@@ -534,10 +534,11 @@ SCALE: dict[str, tuple[str, str]] = {
     ),
     "race-clean-laps-v0-ppo-batched": (
         "robo-arena bench --tasks race-clean-laps-v0 --methods ppo-batched --seeds 5 "
-        "--out results/published/race-clean-laps-v0-ppo-batched",
+        "--out results/published/race-clean-laps-v0-ppo-batched; seeds 5-9 added with --seeds 10 "
+        "--executor process --workers 2 (2026-12-15, night)",
         "the task itself (100 clean laps, the default budget of 20,000,000 agent-steps) for the batched PPO "
-        "layout: 5-10 minutes a solved seed, 19 minutes for the one that spent the budget; 5 seeds (no "
-        "finding rests on it)",
+        "layout: 4-13 minutes a solved seed, 19 minutes for the one that spent the budget; 10 seeds, as "
+        "seed 003 ran its RL (no finding rests on it)",
     ),
     "race-clean-laps-v0-target10": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 10 --methods ppo --seeds 2 --budget 2000000 "

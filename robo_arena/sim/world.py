@@ -148,7 +148,6 @@ class BodyStates:
         counts = [n_dynamic] if isinstance(space, pymunk.Space) else [int(n) for n in n_dynamic]
         if len(counts) != len(self.spaces):
             raise ValueError(f"BodyStates: {len(self.spaces)} spaces but {len(counts)} dynamic body counts")
-        self.space = self.spaces[0]
         self.n_dynamic = sum(counts)
         self._read_buffer = pymunk.batch.Buffer()
         self._writes: list[tuple[pymunk.Space, pymunk.batch.Buffer, np.ndarray, int, int]] = []

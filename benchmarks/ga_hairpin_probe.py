@@ -78,6 +78,11 @@ class GovernedThrottle(RaceEvaluator):
     speed_cap: float = 12.0
     last_observation: list = field(default_factory=lambda: [None], compare=False)
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.shared_space:  # that path senses per simulation, not through _observe
+            raise ValueError("GovernedThrottle: shared_space=True is not supported (the governor reads _observe)")
+
     def _observe(self, sims):
         observation = super()._observe(sims)
         self.last_observation[0] = observation

@@ -136,9 +136,19 @@ def list_environments(args) -> int:
     return 0
 
 
+def _at_least(value: int, low: int, option: str) -> None:
+    if value < low:
+        raise ValueError(f"{option} {value} is not allowed; allowed: a whole number >= {low}")
+
+
 def bench(args) -> int:
     from robo_arena.bench.grid import RunSpec, run_grid
     from robo_arena.bench.report import write_report
+
+    _at_least(args.seeds, 1, "--seeds")
+    _at_least(args.first_seed, 0, "--first-seed")
+    if args.workers is not None:
+        _at_least(args.workers, 1, "--workers")
 
     specs = [
         RunSpec(task, method, seed, budget=args.budget, target=args.target)

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -73,6 +74,30 @@ def test_tasks_fix_their_configuration():
     with pytest.raises(ValueError, match="unknown task"):
         get_task("race-nope-v0")
     assert get_task("race-clean-laps-v0", target=3).id == "race-clean-laps-v0[target=3]"
+
+
+@pytest.mark.parametrize("task, overrides, named", [
+    ("race-clean-laps-v0", dict(target=0), "allowed: a whole number >= 1"),
+    ("race-clean-laps-v0", dict(target=1.5), "target=1.5"),
+    ("race-clean-laps-v0", dict(target=True), "target=True"),
+    ("race-cars-per-race-v0", dict(target=-2), "cars that finish"),
+    ("hunt-v0", dict(target=1.2), "allowed: a number from 0 to 1"),
+    ("hunt-v0", dict(target=float("nan")), "target=nan"),
+    ("phototaxis-v0", dict(budget=0), "budget=0"),
+    ("phototaxis-v0", dict(budget=2.5), "budget=2.5"),
+])
+def test_task_variants_refuse_targets_and_budgets_they_cannot_use(task, overrides, named):
+    with pytest.raises(ValueError, match=re.escape(named)):
+        get_task(task, **overrides)
+
+
+def test_a_grid_refuses_a_bad_cell_before_running_any(tmp_path):
+    specs = [RunSpec("race-clean-laps-v0", "bbr", 0, **QUICK), RunSpec("race-clean-laps-v0", "bbr", -1, **QUICK)]
+    with pytest.raises(ValueError, match="seed=-1"):
+        run_grid(specs, tmp_path / "grid")
+    assert not (tmp_path / "grid").exists()  # the good cell did not run either
+    assert get_task("hunt-v0", target=0.0).target == 0.0 and get_task("hunt-v0", target=1).target == 1
+    assert get_task("race-clean-laps-v0", target=2.0).id == "race-clean-laps-v0[target=2]"
 
 
 def _specs():

@@ -65,3 +65,23 @@ def test_train_and_bench_and_report(tmp_path, capsys):
 def test_unknown_method_is_a_clear_error(capsys):
     assert main(["train", "nope"]) == 2
     assert "unknown method 'nope'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["bench", "--seeds", "0"], "--seeds 0"),
+    (["bench", "--first-seed", "-1"], "--first-seed -1"),
+    (["bench", "--workers", "0", "--executor", "process"], "--workers 0"),
+    (["bench", "--budget", "-5"], "budget=-5"),
+    (["bench", "--target", "0"], "target=0.0 is not allowed for race-clean-laps-v0"),
+    (["bench", "--target", "2.5"], "allowed: a whole number >= 1"),
+    (["bench", "--methods", "bbr", "nope"], "unknown method 'nope'"),
+    (["train", "bbr", "--task", "hunt-v0", "--target", "1.5"], "allowed: a number from 0 to 1"),
+    (["train", "bbr", "--seed", "-3"], "seed=-3 is not allowed"),
+])
+def test_bad_grid_arguments_are_named_before_any_run_starts(argv, named, tmp_path, capsys):
+    out = ["--out", str(tmp_path / "results")] if argv[0] == "bench" else []
+    assert main(argv + out) == 2
+    captured = capsys.readouterr()
+    assert named in captured.err
+    assert "grid:" not in captured.err  # refused before the grid's progress bar
+    assert not (tmp_path / "results").exists()  # and before its results directory

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from robo_arena.bench.methods import make_method
+from robo_arena.bench.methods import METHODS, make_method
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
-from robo_arena.bench.tasks import get_task
+from robo_arena.bench.tasks import check_budget, get_task
 
 RESULTS_FILE = "results.jsonl"
 EXECUTORS = ("serial", "process", "dask")
@@ -49,9 +49,20 @@ class RunSpec:
     def key(self) -> tuple:
         return (self.task_id, self.method, self.seed)
 
+    def check(self) -> None:
+        """ValueError naming what is wrong (task, method, seed, budget, target), before any run starts."""
+        self.make_task()  # an unknown task or a target the task does not allow
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; known methods: {', '.join(sorted(METHODS))}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**32:
+            raise ValueError(f"seed={self.seed!r} is not allowed; allowed: a whole number from 0 to 2**32 - 1")
+        if self.budget is not None:
+            check_budget(self.budget)
+
 
 def run_one(spec: RunSpec) -> dict:
     """Train one method on one task with one seed; return the result record."""
+    spec.check()
     task = spec.make_task()
     method = make_method(spec.method)
     monitor = LearningCostMonitor(task, budget=spec.budget)
@@ -183,6 +194,8 @@ def run_grid(
     progress: bool = True,
 ) -> list[dict]:
     """Run the cells of ``specs`` that are not finished yet; return all results of the grid."""
+    for spec in specs:  # bad input fails here, not in a worker after other runs have started
+        spec.check()
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     path = results_dir / RESULTS_FILE

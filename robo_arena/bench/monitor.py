@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING
 
 from pettingzoo.utils import BaseParallelWrapper
 
-from robo_arena.bench.tasks import Task
+from robo_arena.bench.tasks import Task, check_budget
 from robo_arena.sim.parallel_env import simulation_calls
 
 if TYPE_CHECKING:
@@ -153,9 +153,7 @@ class LearningCostMonitor:
         if task.success not in SUCCESS_CRITERIA:
             raise ValueError(f"task {task.id}: unknown success {task.success!r}; known: {sorted(SUCCESS_CRITERIA)}")
         self.task = task
-        self.budget = int(task.budget if budget is None else budget)
-        if self.budget <= 0:
-            raise ValueError(f"budget must be a positive number of agent-steps, got {budget!r}")
+        self.budget = check_budget(task.budget if budget is None else budget)
         self._count_cost = COST_COUNTERS[task.cost]
         self._progress = SUCCESS_CRITERIA[task.success]
         self.record = CostRecord()

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Mapping
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Task:
@@ -239,6 +241,34 @@ TASKS: Mapping[str, Task] = _frozen(
 )
 
 
+# success criterion -> (what its target counts, the targets allowed)
+_TARGETS = {
+    "clean_laps": ("clean laps in a row", "a whole number >= 1"),
+    "finished": ("cars that finish", "a whole number >= 1"),
+    "evaluation": ("the evaluation score", "a number from 0 to 1"),
+}
+
+
+def _check_target(task: Task, target) -> None:
+    counts, allowed = _TARGETS[task.success]
+    number = isinstance(target, (int, float, np.integer, np.floating)) and not isinstance(target, bool)
+    if task.success == "evaluation":
+        valid = number and 0.0 <= target <= 1.0
+    else:
+        valid = number and target >= 1 and float(target).is_integer()
+    if not valid:
+        raise ValueError(f"target={target!r} is not allowed for {task.id} (the target is {counts}); "
+                         f"allowed: {allowed}")
+
+
+def check_budget(budget) -> int:
+    """``budget`` as an int: a positive whole number of agent-steps, else ValueError."""
+    number = isinstance(budget, (int, float, np.integer, np.floating)) and not isinstance(budget, bool)
+    if not (number and budget >= 1 and float(budget).is_integer()):
+        raise ValueError(f"budget={budget!r} is not allowed; allowed: a whole number of agent-steps >= 1")
+    return int(budget)
+
+
 def get_task(task_id: str, **overrides) -> Task:
     """A registered task; ``overrides`` (e.g. ``target=3, budget=...``) give a variant whose id
     says so (``race-clean-laps-v0[target=3]``), for quick runs that must not be mistaken
@@ -252,6 +282,10 @@ def get_task(task_id: str, **overrides) -> Task:
     bad = set(overrides) - allowed
     if bad:
         raise ValueError(f"task overrides {sorted(bad)} not allowed; allowed: {sorted(allowed)}")
+    if "target" in overrides:
+        _check_target(task, overrides["target"])
+    if "budget" in overrides:
+        check_budget(overrides["budget"])
     env_kwargs = dict(task.env_kwargs)
     if "target" in overrides and task.success == "clean_laps":  # episodes long enough for the laps
         env_kwargs["max_laps"] = int(overrides["target"])

@@ -1,18 +1,22 @@
-"""Best / mean / worst fitness per generation of one harness run of a neuro-evolution method.
+"""Best / mean / worst fitness per generation of one harness run of a race neuro-evolution method.
 
 Run: ``python benchmarks/harness_fitness_curve.py --method ga-seed003 --task race-clean-laps-v0
 --target 1 --seed 0 [--budget N] --out docs/baselines/evolution_ga_seed003_harness_seed0``
 
 The harness records what a run cost (cars destroyed, agent-steps), not what the method's
-fitness did. This script repeats one cell of a grid, ``run_one(RunSpec(task, method, seed,
-budget, target))``, with a recorder around the method's algorithm: it keeps the fitness of
-every genome that the method ``tell``s and the monitor's agent-steps and cost at that moment.
+fitness did. For the race methods of :mod:`baselines.harness_methods` (``ga-seed003``,
+``ga-seed003-c5``, ``rankga-seed000`` and its variants) this script repeats one cell of a
+grid, ``run_one(RunSpec(task, method, seed, budget, target))``, with a recorder around the
+method's algorithm: it keeps the fitness of every genome that the method ``tell``s and the
+monitor's agent-steps and cost at that moment.
 Nothing else changes, so the run is the grid's run (a fixed seed gives the same run): the
 script prints the record's cost and agent-steps, to compare with the grid's ``results.jsonl``.
 
-Writes ``OUT.csv`` (generation, agent_steps, cost, best, mean, worst) and ``OUT.png`` (seed 001
-Fig. 3 style: best, mean and worst fitness per generation). For RankGA methods, which tell
-(distance, -time), the fitness plotted is the distance.
+Writes ``OUT.csv`` (one row a ``tell``: round, generation, agent_steps, cost, best, mean,
+worst) and ``OUT.png`` (seed 001 Fig. 3 style: best, mean and worst fitness per generation).
+A GA tells once a generation; RankGA twice (after recombination and after mutation, seed 000
+Algorithm 1), so its rows are half a generation apart, and it tells (distance, -time): the
+fitness plotted is the distance.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import robo_arena.bench.grid as grid
+from baselines.evolution import RankGA
 from baselines.harness_methods import NeuroEvolutionMethod
 
 
@@ -32,6 +37,7 @@ class _Recorder:
 
     def __init__(self, algorithm, rows: list, monitors: list):
         self._algorithm = algorithm
+        self._tells_a_generation = 2 if isinstance(algorithm, RankGA) else 1
         self._rows = rows
         self._monitors = monitors
 
@@ -42,7 +48,8 @@ class _Recorder:
         values = np.asarray(fitness, dtype=float)
         distance = values[:, 0] if values.ndim == 2 else values
         record = self._monitors[-1].record
-        self._rows.append((len(self._rows), record.agent_steps, record.cost,
+        round_ = len(self._rows)
+        self._rows.append((round_, round_ / self._tells_a_generation, record.agent_steps, record.cost,
                            float(np.max(distance)), float(np.mean(distance)), float(np.min(distance))))
         return self._algorithm.tell(fitness)
 
@@ -64,7 +71,8 @@ def run(method: str, task: str, seed: int, budget: int | None, target: float | N
     def recorded_method(name):
         learner = make_method(name)
         if not isinstance(learner, NeuroEvolutionMethod):
-            raise SystemExit(f"{name} is not a neuro-evolution method of baselines.harness_methods")
+            raise SystemExit(f"{name} is not a race neuro-evolution method of baselines.harness_methods "
+                             "(NeuroEvolutionMethod)")
         make_algorithm = learner._make_algorithm
         learner._make_algorithm = lambda n, rng: _Recorder(make_algorithm(n, rng), rows, monitors)
         return learner
@@ -77,6 +85,11 @@ def run(method: str, task: str, seed: int, budget: int | None, target: float | N
     return result, rows
 
 
+def _step(rows: list) -> float:
+    """Generations from one row to the next: 1 (GA) or 0.5 (RankGA)."""
+    return rows[1][1] - rows[0][1] if len(rows) > 1 else 1.0
+
+
 def plot(rows: list, title: str, lap: float | None, solved: bool, path: Path) -> None:
     """Best, mean and worst per generation; with ``solved``, a star where the run stopped: the
     monitor ends training inside the race that solves the task, so that generation's fitness
@@ -86,7 +99,7 @@ def plot(rows: list, title: str, lap: float | None, solved: bool, path: Path) ->
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    generation, _, _, best, mean, worst = (np.array(column) for column in zip(*rows))
+    _, generation, _, _, best, mean, worst = (np.array(column) for column in zip(*rows))
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(generation, best, label="best", color="tab:green", linewidth=0.8)
     ax.plot(generation, mean, label="mean", color="tab:blue", linewidth=0.8)
@@ -94,7 +107,7 @@ def plot(rows: list, title: str, lap: float | None, solved: bool, path: Path) ->
     if lap is not None:
         ax.axhline(lap, color="grey", linestyle=":", label="one lap")
         if solved:
-            ax.plot([len(rows)], [lap], marker="*", markersize=12, color="tab:green", linestyle="none",
+            ax.plot([generation[-1] + _step(rows)], [lap], marker="*", markersize=12, color="tab:green", linestyle="none",
                     label="solved (the run stops)")
     ax.set_xlabel("generation (from 0)")
     ax.set_ylabel("fitness: race distance (m from the start line)")
@@ -119,7 +132,7 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out.with_suffix(".csv"), "w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(("generation", "agent_steps", "cost", "best", "mean", "worst"))
+        writer.writerow(("round", "generation", "agent_steps", "cost", "best", "mean", "worst"))
         writer.writerows(rows)
     task = grid.RunSpec(args.task, args.method, args.seed, target=args.target).make_task()
     lap = None
@@ -128,14 +141,14 @@ def main() -> None:
 
         lap = make_track(task.env_kwargs["track"]).length
     outcome = "solved" if result["solved"] else f"not solved ({result['stop_reason']})"
-    title = (f"{args.method} on {result['task']}, seed {args.seed}:\n{outcome} in generation {len(rows)} (from 0), "
+    title = (f"{args.method} on {result['task']}, seed {args.seed}:\n{outcome} in generation {len(rows) * _step(rows):g} (from 0), "
              f"after {result['cost']:,} {result['cost_name'].replace('_', ' ')}" if result["solved"] else
-             f"{args.method} on {result['task']}, seed {args.seed}:\n{outcome} after {len(rows)} generations, "
+             f"{args.method} on {result['task']}, seed {args.seed}:\n{outcome} after {len(rows) * _step(rows):g} generations, "
              f"{result['cost']:,} {result['cost_name'].replace('_', ' ')}")
     plot(rows, title, lap, result["solved"], args.out.with_suffix(".png"))
     print(f"{result['task']} {args.method} seed {args.seed}: solved {result['solved']} ({result['stop_reason']}), "
           f"cost {result['cost']}, agent_steps {result['agent_steps']}, env_steps {result['env_steps']}, "
-          f"{len(rows)} generations, best fitness {max(row[3] for row in rows):.1f}, "
+          f"{len(rows)} tells, best fitness {max(row[4] for row in rows):.1f}, "
           f"{result['wall_time']:.0f} s -> {args.out}.csv/.png")
 
 

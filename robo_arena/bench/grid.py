@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robo_arena.bench.methods import METHODS, make_method
+from robo_arena.bench.methods import check_method, make_method
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
 from robo_arena.bench.tasks import check_budget, get_task
 
@@ -52,8 +52,7 @@ class RunSpec:
     def check(self) -> None:
         """ValueError naming what is wrong (task, method, seed, budget, target), before any run starts."""
         self.make_task()  # an unknown task or a target the task does not allow
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; known methods: {', '.join(sorted(METHODS))}")
+        check_method(self.method)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**32:
             raise ValueError(f"seed={self.seed!r} is not allowed; allowed: a whole number from 0 to 2**32 - 1")
         if self.budget is not None:

@@ -149,7 +149,12 @@ METHODS: dict[str, Callable[[], Method]] = {
 }
 
 
-def make_method(name: str) -> Method:
+def check_method(name: str) -> None:
+    """ValueError naming ``name`` and the registered methods, unless it is one of them."""
     if name not in METHODS:
         raise ValueError(f"unknown method {name!r}; known methods: {', '.join(sorted(METHODS))}")
+
+
+def make_method(name: str) -> Method:
+    check_method(name)
     return METHODS[name]()

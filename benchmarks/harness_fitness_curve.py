@@ -33,7 +33,7 @@ from baselines.harness_methods import NeuroEvolutionMethod
 
 
 class _Recorder:
-    """An ask/tell algorithm, unchanged, that logs each generation's fitness."""
+    """An ask/tell algorithm, unchanged, that logs the fitness of each ``tell``."""
 
     def __init__(self, algorithm, rows: list, monitors: list):
         self._algorithm = algorithm
@@ -58,7 +58,7 @@ class _Recorder:
 
 
 def run(method: str, task: str, seed: int, budget: int | None, target: float | None):
-    """(the grid's result record, the rows: generation, agent_steps, cost, best, mean, worst)."""
+    """(the grid's result record, one row a tell: round, generation, agent_steps, cost, best, mean, worst)."""
     rows: list = []
     monitors: list = []
     make_method, monitor_class = grid.make_method, grid.LearningCostMonitor
@@ -140,11 +140,11 @@ def main() -> None:
         from robo_arena.envs.race.tracks import make_track
 
         lap = make_track(task.env_kwargs["track"]).length
-    outcome = "solved" if result["solved"] else f"not solved ({result['stop_reason']})"
-    title = (f"{args.method} on {result['task']}, seed {args.seed}:\n{outcome} in generation {len(rows) * _step(rows):g} (from 0), "
-             f"after {result['cost']:,} {result['cost_name'].replace('_', ' ')}" if result["solved"] else
-             f"{args.method} on {result['task']}, seed {args.seed}:\n{outcome} after {len(rows) * _step(rows):g} generations, "
-             f"{result['cost']:,} {result['cost_name'].replace('_', ' ')}")
+    generations = len(rows) * _step(rows)
+    cost = f"{result['cost']:,} {result['cost_name'].replace('_', ' ')}"
+    outcome = (f"solved in generation {generations:g} (from 0), after {cost}" if result["solved"] else
+               f"not solved ({result['stop_reason']}) after {generations:g} generations, {cost}")
+    title = f"{args.method} on {result['task']}, seed {args.seed}:\n{outcome}"
     plot(rows, title, lap, result["solved"], args.out.with_suffix(".png"))
     print(f"{result['task']} {args.method} seed {args.seed}: solved {result['solved']} ({result['stop_reason']}), "
           f"cost {result['cost']}, agent_steps {result['agent_steps']}, env_steps {result['env_steps']}, "

@@ -249,13 +249,21 @@ _TARGETS = {
 }
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+def _is_whole_and_positive(value) -> bool:
+    """A number (int or integral float, not bool) >= 1: a count of laps, cars or agent-steps."""
+    return _is_number(value) and value >= 1 and float(value).is_integer()
+
+
 def _check_target(task: Task, target) -> None:
     counts, allowed = _TARGETS[task.success]
-    number = isinstance(target, (int, float, np.integer, np.floating)) and not isinstance(target, bool)
     if task.success == "evaluation":
-        valid = number and 0.0 <= target <= 1.0
+        valid = _is_number(target) and 0.0 <= target <= 1.0
     else:
-        valid = number and target >= 1 and float(target).is_integer()
+        valid = _is_whole_and_positive(target)
     if not valid:
         raise ValueError(f"target={target!r} is not allowed for {task.id} (the target is {counts}); "
                          f"allowed: {allowed}")
@@ -263,8 +271,7 @@ def _check_target(task: Task, target) -> None:
 
 def check_budget(budget) -> int:
     """``budget`` as an int: a positive whole number of agent-steps, else ValueError."""
-    number = isinstance(budget, (int, float, np.integer, np.floating)) and not isinstance(budget, bool)
-    if not (number and budget >= 1 and float(budget).is_integer()):
+    if not _is_whole_and_positive(budget):
         raise ValueError(f"budget={budget!r} is not allowed; allowed: a whole number of agent-steps >= 1")
     return int(budget)
 

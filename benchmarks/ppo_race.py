@@ -1,7 +1,7 @@
 """PPO on race_v0 `circuit` for a wall-clock budget: distance, laps and crashes over training.
 
 Run: ``python benchmarks/ppo_race.py [--minutes 10] [--out /tmp/ppo_race] [--env-kwargs JSON]
-[--batched] [--n-envs N] [--n-steps N] [--spare-copies M]``
+[--batched] [--n-envs N] [--n-steps N] [--spare-copies M] [--restart-cars]``
 
 1. A uniformly random policy drives ``--random-episodes`` episodes: its mean distance per car
    per episode is the baseline.
@@ -9,7 +9,10 @@ Run: ``python benchmarks/ppo_race.py [--minutes 10] [--out /tmp/ppo_race] [--env
    have passed (or ``--timesteps``). Every finished episode of an env copy is recorded.
    ``--batched`` trains on :class:`~baselines.ppo.race_vec_env.RaceVecEnv` (the copies as races
    of one simulation); ``--n-envs`` and ``--n-steps`` override the copies and the rollout length;
-   ``--spare-copies M`` turns on slot recycling with M extra copies (spare races when batched).
+   ``--spare-copies M`` turns on slot recycling with M extra copies (spare races when batched);
+   ``--restart-cars`` (with ``--batched``) restarts each car in its slot as soon as it ends
+   (``restart="car"``: no slot waits; every car's episode is then a record of its own, so
+   "episodes" below are cars, not races of 8).
 3. Printed at ten points of training: agent-steps, episodes, the mean distance of the last
    20 episodes, laps, cars destroyed so far (seed 003's learning cost), best clean laps.
    Seed 003's success: some car drives ``--clean-laps`` (100) laps without contact; the cost
@@ -69,6 +72,8 @@ def main() -> None:
     parser.add_argument("--n-envs", type=int, default=None, help="env copies (default: PPO_DEFAULTS)")
     parser.add_argument("--n-steps", type=int, default=None, help="rollout steps per slot (default: PPO_DEFAULTS)")
     parser.add_argument("--spare-copies", type=int, default=0, help="slot recycling: extra copies (default 0: off)")
+    parser.add_argument("--restart-cars", action="store_true",
+                        help="with --batched: each car restarts in its slot as soon as it ends (restart='car')")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -80,14 +85,15 @@ def main() -> None:
         config = config.replace(n_envs=args.n_envs)
     if args.n_steps is not None:
         config = config.replace(n_steps=args.n_steps)
+    restart = "car" if args.restart_cars else "race"
     print(f"env_kwargs: {config.env_kwargs}; n_envs {config.n_envs}, n_steps {config.n_steps}, "
-          f"batched {config.batched}, spare copies {args.spare_copies}")
+          f"batched {config.batched}, spare copies {args.spare_copies}, restart {restart}")
     baseline, baseline_len = random_policy_distance(config.env_kwargs, args.random_episodes, args.seed)
     print(f"random policy: mean distance {baseline:.1f} m per car per episode (episode {baseline_len:.0f} steps)")
 
     start = time.perf_counter()
     model, curve = train_ppo("race_v0", config, callback=StopAfterSeconds(args.minutes * 60),
-                             spare_copies=args.spare_copies)
+                             spare_copies=args.spare_copies, restart=restart)
     minutes = (time.perf_counter() - start) / 60
     records = curve.records
     if not records:
@@ -95,7 +101,7 @@ def main() -> None:
         return
     crashed = np.cumsum([r["crashed"] for r in records])
     print(f"\nPPO, {minutes:.1f} min, {model.num_timesteps} slot-steps, {records[-1]['agent_steps']} agent-steps, "
-          f"{len(records)} episodes (x {config.env_kwargs.get('n_cars', 4)} cars)")
+          f"{len(records)} episodes (x {1 if restart == 'car' else config.env_kwargs.get('n_cars', 4)} cars)")
     print(f"{'min':>5} {'agent-steps':>11} {'episodes':>8} {'dist(last20)':>12} {'laps/ep':>7} "
           f"{'destroyed':>9} {'best clean laps':>15}")
     for i in np.unique(np.linspace(0, len(records) - 1, 10).astype(int)):

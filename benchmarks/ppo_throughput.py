@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/ppo_throughput.py [--timesteps 131072] [--repeats 3] [--spare-copies 2]
 [--reset-below 4] [--batched-races 16] [--batched-n-steps 128] [--batched-spare 4 ...]
-[--no-default-layout]``
+[--no-default-layout] [--no-car-restarts]``
 
 Two slot layouts, each with its own trivial baselines, all in one process:
 
@@ -19,7 +19,9 @@ Two slot layouts, each with its own trivial baselines, all in one process:
 2. ``--batched-races R`` copies (default 16; 0 skips the layout) as R races of one simulation
    (``batched=True, n_envs=R``, ``n_steps=--batched-n-steps``, default 128: 16384 rows a
    rollout), alone and with each ``--batched-spare M`` spare races (default 4: slot
-   recycling, the slots of crashed cars go to a new race as soon as 8 are free). This layout
+   recycling, the slots of crashed cars go to a new race as soon as 8 are free) and with car
+   restarts (``restart="car"``: each car restarts in its slot as soon as it ends, so no row
+   waits; ``--no-car-restarts`` skips it). This layout
    learns at least as well per agent-step as the default (``benchmarks/ppo_race.py --batched
    --n-envs 16 --n-steps 128 --spare-copies 4``; figures in ``docs/baselines/ppo.md``).
 
@@ -42,11 +44,13 @@ spans a whole run of the 16-race layout up to laps. Figures, over all rounds and
 * ``cpu agent-steps/s``: the same per second of this process's CPU time (``time.process_time``;
   one torch thread, so this is the single core's work);
 * ``env share``: the part of the CPU time spent inside the env copies' ``step`` calls (for
-  RaceVecEnv: the simulation's step, observe and race restarts); ``vecenv share``: inside the
+  RaceVecEnv: the simulation's step, observe and race or car restarts); ``vecenv share``: inside the
   VecEnv's ``step_wait`` (the env plus the adapter around it);
 * ratio = race agent-steps/s / trivial arrays agent-steps/s of the same layout (goal >= 0.8),
   on wall and on CPU time, with the per-repeat ratios and the median and quartiles of the
-  per-round ratios.
+  per-round ratios; then the same rates' ratio to ``trivial`` (the trivial env behind the
+  per-copy adapter: the issue's "trivial environment with the same observation and action
+  sizes" as a user would run it), wall and CPU.
 
 Each env's first reset (race_v0 builds its sensor-culling tables, about 1 s) and one warm-up
 round per variant are done before the clock starts.
@@ -187,7 +191,7 @@ def timed_calls(owner, names, spent: list[float]) -> None:
 class Measured:
     """One variant's PPO, advanced one rollout and its update at a time (:meth:`round`), with
     the CPU time of the round, of the env's own calls (``env``: each env copy's ``step``, or
-    the batched simulation's ``step``, ``observe`` and ``reset_races``) and of the VecEnv's
+    the batched simulation's ``step``, ``observe``, ``reset_races`` and ``reset_cars``) and of the VecEnv's
     ``step_wait`` (``vecenv``: the env plus the adapter around it)."""
 
     def __init__(self, vec_env, config):
@@ -197,7 +201,7 @@ class Measured:
         self.counter = LiveCounter()
         self.env_cpu, self.vecenv_cpu = [0.0], [0.0]
         if isinstance(vec_env, RaceVecEnv):
-            timed_calls(vec_env.sim, ("step", "observe", "reset_races"), self.env_cpu)
+            timed_calls(vec_env.sim, ("step", "observe", "reset_races", "reset_cars"), self.env_cpu)
         for env in getattr(vec_env, "envs", []):
             timed_calls(env, ("step",), self.env_cpu)
         timed_calls(vec_env, ("step_wait",), self.vecenv_cpu)
@@ -263,6 +267,9 @@ def main() -> None:
     parser.add_argument("--batched-spare", type=int, nargs="*", default=[4],
                         help="also time the second layout with these many spare races (slot recycling; "
                              "default 4; none or 0: skip)")
+    parser.add_argument("--car-restarts", action=argparse.BooleanOptionalAction, default=True,
+                        help="also time the second layout with restart='car' (each car restarts as soon as it "
+                             "ends); --no-car-restarts skips it")
     parser.add_argument("--default-layout", action=argparse.BooleanOptionalAction, default=True,
                         help="time the first layout (PPO_DEFAULTS: 2 copies x 8 cars); --no-default-layout skips it")
     args = parser.parse_args()
@@ -297,6 +304,8 @@ def main() -> None:
         for spare in filter(None, args.batched_spare):
             variants[f"race_v0 batched, spare_races={spare}"] = (
                 lambda cfg, spare=spare: make_vec_env("race_v0", cfg, spare_copies=spare))
+        if args.car_restarts:
+            variants["race_v0 batched, restart=car"] = lambda cfg: make_vec_env("race_v0", cfg, restart="car")
         layouts[f"{races} copies x {n_cars} cars, n_steps {batched.n_steps}"] = (batched, variants)
     for cfg, variants in layouts.values():
         variants["trivial"] = lambda cfg: trivial(cfg.replace(batched=False))
@@ -329,6 +338,8 @@ def main() -> None:
                   f"{totals[name]['cpu_live'] / totals[peer]['cpu_live']:.2f} (cpu; per repeat "
                   f"{', '.join(f'{x:.2f}' for x in per_repeat)}; per round median {q2:.2f}, quartiles "
                   f"{q1:.2f}-{q3:.2f}), slot-steps/s {totals[name]['slot'] / totals[peer]['slot']:.2f} (goal >= 0.80)")
+            print(f"  ratio {name} / trivial: agent-steps/s {totals[name]['live'] / totals['trivial']['live']:.2f} "
+                  f"(wall), {totals[name]['cpu_live'] / totals['trivial']['cpu_live']:.2f} (cpu)")
 
 
 if __name__ == "__main__":

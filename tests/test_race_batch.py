@@ -200,3 +200,71 @@ def test_spare_races_recycle_the_slots_of_ended_cars():
     assert live_fraction[1] > live_fraction[0]
     with pytest.raises(ValueError, match="spare_races=-1"):
         RaceVecEnv(kwargs, spare_races=-1)
+
+
+def test_car_restarts_start_each_car_anew_in_its_slot_at_once():
+    """restart='car': a car that crashes is back at its grid place in the same step (done=True,
+    its terminal observation in the info), and driven alike it drives its first episode again
+    bit for bit; a car standing still is truncated by its own clock at max_steps, whatever the
+    other car did; no slot ever waits, and every car episode is reported on its own slot."""
+    venv = RaceVecEnv(dict(LASERS, n_cars=2, max_steps=60), n_races=1, restart="car")
+    venv.seed(0)
+    first = venv.reset()
+    left_and_brake = np.array([[2, 1], [0, 2]])  # car 0 steers left into the wall; car 1 brakes at rest
+    observations, ends = [first[0]], []
+    for t in range(1, 100):
+        venv.step_async(left_and_brake)
+        obs, _, dones, infos = venv.step_wait()
+        assert venv.step_live.all() and venv.live.all()
+        for slot in np.flatnonzero(dones):
+            info = infos[slot]
+            summary = info["env_episode"]
+            assert list(summary["agent_infos"]) == [f"car_{slot}"] and summary["l"] == info["episode"]["l"]
+            assert np.array_equal(obs[slot], first[slot])  # the new car at the start
+            ends.append((t, slot, info["episode"]["l"], info["crashed"], info["TimeLimit.truncated"]))
+        observations.append(info["terminal_observation"] if dones[0] else obs[0])
+    crash_steps = [t for t, slot, _, crashed, _ in ends if slot == 0]
+    first_crash = crash_steps[0]
+    assert first_crash < 30 and crash_steps == list(range(first_crash, 100, first_crash))  # each episode alike
+    assert all(crashed and not truncated for _, slot, _, crashed, truncated in ends if slot == 0)
+    assert np.array_equal(np.stack(observations[first_crash + 1 : 2 * first_crash + 1]),
+                          np.stack(observations[1 : first_crash + 1]))
+    assert [(t, length, crashed, truncated) for t, slot, length, crashed, truncated in ends if slot == 1] == [
+        (60, 60, False, True)]  # its own clock: 60 steps, though car 0 restarted meanwhile
+    assert venv.sim.car_steps.tolist() == [99 % first_crash, 39]
+    assert venv.sim.race_steps.tolist() == [99]  # the race itself never restarted
+
+
+def test_car_restarts_are_refused_where_cars_could_interact():
+    with pytest.raises(ValueError, match="restart='nope'; allowed: 'race'"):
+        RaceVecEnv(dict(LASERS), restart="nope")
+    with pytest.raises(ValueError, match="car_collisions=False and sensors='lasers7'"):
+        RaceVecEnv(dict(LASERS, car_collisions=True), restart="car")
+    with pytest.raises(ValueError, match="got car_collisions=False, sensors='torcs'"):
+        RaceVecEnv(dict(LASERS, sensors="torcs", action_type="continuous"), restart="car")
+    with pytest.raises(ValueError, match="spare_races must be 0"):
+        RaceVecEnv(dict(LASERS), spare_races=1, restart="car")
+    with pytest.raises(ValueError, match="needs PPOConfig.batched=True"):
+        make_vec_env("race_v0", PPOConfig(n_envs=1), restart="car")
+    colliding = RaceSimulation(RaceConfig(track="circuit", n_cars=2, car_collisions=True))
+    colliding.reset(np.random.default_rng(0))
+    with pytest.raises(ValueError, match="reset_cars needs car_collisions=False"):
+        colliding.reset_cars([0], np.random.default_rng(0))
+    ghosts = RaceSimulation(RaceConfig(track="circuit", n_cars=2, car_collisions=False), n_races=2)
+    ghosts.reset(np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"car indices must be in \[0, 4\)"):
+        ghosts.reset_cars([4], np.random.default_rng(0))
+
+
+def test_car_restarts_train_reproducibly_on_live_rows_only():
+    config = PPOConfig(
+        env_kwargs=dict(n_cars=2, sensors="lasers7", action_type="discrete", car_collisions=False, max_steps=40),
+        n_envs=2, total_timesteps=512, n_steps=64, batch_size=64, n_epochs=2, seed=3, progress_bar=False,
+        batched=True,
+    )
+    (model_a, curve_a), (model_b, curve_b) = (train_ppo("race_v0", config, restart="car") for _ in range(2))
+    weights_a, weights_b = model_a.policy.state_dict(), model_b.policy.state_dict()
+    assert all(torch.equal(weights_a[k], weights_b[k]) for k in weights_a)
+    assert [r["mean_distance"] for r in curve_a.records] == [r["mean_distance"] for r in curve_b.records]
+    assert len(curve_a.records) >= 512 // 40  # one record per car episode
+    assert model_a.rollout_buffer.live.all()

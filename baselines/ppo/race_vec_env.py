@@ -33,6 +33,18 @@ observation, as :class:`ParallelEnvVecEnv`'s ``spare_copies`` does; ``env_episod
 the slot of the race's first car that ended in its last step. ``slot_car[s]`` is the
 simulation row (race ``row // n_cars``, car ``row % n_cars``) in slot ``s``, -1 while free.
 
+Car restarts (``restart="car"``, off by default; ``restart`` of ``make_vec_env``/``train_ppo``
+when ``PPOConfig.batched``): every slot is a car of its own that starts anew as soon as it ends,
+in the same step, as an SB3 VecEnv's sub-env resets itself. The ending step reports
+``done=True`` with ``terminal_observation``, ``TimeLimit.truncated`` and ``episode`` as above;
+the observation returned is the new car's at its grid place, so no slot ever waits
+(``step_live`` stays True) and no spare races are needed. A car's time limit is ``max_steps``
+of its own (``RaceSimulation.car_steps``), and each car's episode is reported on its slot as an
+``env_episode`` of one agent (``"l"``: the car's steps). Only for cars that cannot interact:
+``car_collisions=False`` (ghost cars, PPO's default) and ``sensors="lasers7"`` (the torcs preset
+senses opponents, who would no longer have started with the car); then a car's episode is
+what it would be in a race of its own, and the batch is only a way to step many at once.
+
 Differences, all documented choices:
 
 * a running car's slot gets an empty info dict (race_v0's per-car info is built only for cars
@@ -74,6 +86,9 @@ class RaceVecEnv(VecEnv):
     :param spare_races: extra races without slots (slot recycling; default 0: off). A car
         that ends frees its slot; as soon as ``n_cars`` slots are free and a race is idle,
         that race starts anew with its cars in the lowest free slots.
+    :param restart: ``"race"`` (default): a race restarts when all its cars have ended, and
+        the slots of its ended cars wait until then; ``"car"``: each car restarts in its slot
+        as soon as it ends (ghost cars with lasers7 sensors only; not with spare races).
     :param simulation: a batch of ``n_races + spare_races`` races built by someone else (the
         harness's :meth:`~robo_arena.bench.monitor.LearningCostMonitor.make_race_batch`),
         with ``env`` (the race_v0 env that describes every race: config and spaces) and the
@@ -82,7 +97,7 @@ class RaceVecEnv(VecEnv):
     """
 
     def __init__(self, env_kwargs: dict[str, Any] | None = None, n_races: int = 2, spare_races: int = 0,
-                 simulation: Any = None):
+                 simulation: Any = None, restart: str = "race"):
         env_kwargs = dict(env_kwargs or {})
         if env_kwargs.get("render_mode") is not None:
             raise ValueError("RaceVecEnv: render_mode must be None (a batch of races has no single picture)")
@@ -100,6 +115,22 @@ class RaceVecEnv(VecEnv):
                                  f"spare_races = {n_races + spare_races}")
             self.prototype, self.sim = simulation.env, simulation
         config = self.config = self.prototype.config
+        if restart not in ("race", "car"):
+            raise ValueError(f"RaceVecEnv: restart={restart!r}; allowed: 'race' (a race restarts when all its cars "
+                             "have ended) or 'car' (each car restarts as soon as it ends)")
+        if restart == "car":
+            if config.car_collisions or config.sensors != "lasers7":
+                raise ValueError(
+                    f"RaceVecEnv: restart='car' needs cars that cannot interact: car_collisions=False and "
+                    f"sensors='lasers7' (got car_collisions={config.car_collisions}, sensors={config.sensors!r})"
+                )
+            if spare_races:
+                raise ValueError(f"RaceVecEnv: restart='car' never leaves a slot waiting; spare_races must be 0, "
+                                 f"got {spare_races}")
+            if not hasattr(self.sim, "reset_cars"):
+                raise ValueError("RaceVecEnv: restart='car' needs a simulation with reset_cars(); "
+                                 f"{type(self.sim).__name__} has none")
+        self.restart = restart
         self.n_races, self.spare_races = int(n_races), int(spare_races)
         self.n_cars = k = config.n_cars
         self.agents = list(self.prototype.possible_agents)
@@ -121,7 +152,7 @@ class RaceVecEnv(VecEnv):
         self._obs = np.zeros((self.num_envs, *obs_space.shape), dtype=obs_space.dtype)
         self._ep_return = np.zeros(self.num_envs)
         self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
-        self._race_t0 = np.zeros(self.sim.n_races)
+        self._car_t0 = np.zeros(self.sim.n)  # perf_counter at each car's start
         self._final: list[dict] = [{} for _ in range(self.sim.n_races)]
         self._seed: int | None = None
         self.np_random, _ = seeding.np_random(None)
@@ -154,7 +185,7 @@ class RaceVecEnv(VecEnv):
         self.step_live = self.live.copy()
         self._ep_return[:] = 0.0
         self._ep_len[:] = 0
-        self._race_t0[:] = time.perf_counter()
+        self._car_t0[:] = time.perf_counter()
         self._final = [{} for _ in range(sim.n_races)]
         self.reset_infos = car_infos(sim, list(range(self.num_envs)))
         self._reset_options()
@@ -209,7 +240,8 @@ class RaceVecEnv(VecEnv):
         cars = self.slot_car[step_live]  # the cars that acted, in slot order
         observations = sim.observe(cars)  # their rows only: parked cars are not sensed
         car_terminated = events.crashed[cars] | events.finished[cars]
-        car_truncated = ~car_terminated & (sim.race_steps[sim.race[cars]] >= self.config.max_steps)
+        clock = sim.car_steps[cars] if self.restart == "car" else sim.race_steps[sim.race[cars]]
+        car_truncated = ~car_terminated & (clock >= self.config.max_steps)
         rewards = np.zeros(self.num_envs)
         rewards[step_live] = events.reward[cars]
         self._ep_return += rewards
@@ -224,6 +256,9 @@ class RaceVecEnv(VecEnv):
             ended_cars = cars[car_ended]
             self._end_cars(ended_slots, ended_cars, car_terminated[car_ended], observations[car_ended], infos)
             dones[ended_slots] = True
+            if self.restart == "car":
+                self._restart_cars(ended_slots, ended_cars, infos)
+                return obs.copy(), rewards.astype(np.float32), dones, infos
             obs[ended_slots] = 0
             self.live[ended_slots] = False
             self.car_running[ended_cars] = False
@@ -246,7 +281,7 @@ class RaceVecEnv(VecEnv):
         for slot, car, is_terminal, last, info in zip(slots.tolist(), cars.tolist(), terminated.tolist(),
                                                       last_observations, car_infos(self.sim, cars.tolist())):
             race, j = divmod(car, self.n_cars)
-            episode = {"r": float(self._ep_return[slot]), "l": int(self._ep_len[slot]), "t": now - self._race_t0[race]}
+            episode = {"r": float(self._ep_return[slot]), "l": int(self._ep_len[slot]), "t": now - self._car_t0[car]}
             self._final[race][self.agents[j]] = dict(info, episode=episode, terminated=is_terminal)
             info["episode"] = episode
             info["terminal_observation"] = last.copy()
@@ -268,6 +303,23 @@ class RaceVecEnv(VecEnv):
                 "agent_infos": finals,
             }
             self._final[race] = {}
+
+    def _restart_cars(self, slots: np.ndarray, cars: np.ndarray, infos: list[dict]) -> None:
+        """``restart="car"``: report each ended car's episode on its slot, then start the car
+        anew there (its new observation replaces the slot's)."""
+        for slot, car in zip(slots.tolist(), cars.tolist()):
+            race, j = divmod(car, self.n_cars)
+            final = self._final[race].pop(self.agents[j])
+            infos[slot]["env_episode"] = {"r": final["episode"]["r"], "l": final["episode"]["l"],
+                                          "agent_infos": {self.agents[j]: final}}
+        sim = self.sim
+        sim.reset_cars(cars, self.np_random)
+        self._obs[slots] = sim.observe(cars)
+        self._ep_return[slots] = 0.0
+        self._ep_len[slots] = 0
+        self._car_t0[cars] = time.perf_counter()
+        for slot, info in zip(slots.tolist(), car_infos(sim, cars.tolist())):
+            self.reset_infos[slot] = info
 
     def _start_spare_races(self) -> None:
         """Slot recycling: while ``n_cars`` slots are free and a race is idle, it starts in them."""
@@ -292,7 +344,7 @@ class RaceVecEnv(VecEnv):
         self.live[new_slots] = True
         self._ep_return[new_slots] = 0.0
         self._ep_len[new_slots] = 0
-        self._race_t0[races] = time.perf_counter()
+        self._car_t0[cars] = time.perf_counter()
         for slot, info in zip(new_slots.tolist(), car_infos(sim, cars.tolist())):
             self.reset_infos[slot] = info
 

@@ -66,6 +66,7 @@ def make_vec_env(
     opponent: Any = None,
     reset_below: int = 1,
     spare_copies: int = 0,
+    restart: str = "race",
 ) -> ParallelEnvVecEnv | RaceVecEnv:
     """``config.n_envs`` copies of the env (a name from :func:`env_factories`, or a factory).
 
@@ -82,7 +83,8 @@ def make_vec_env(
 
     ``config.batched`` (race_v0 only) returns a :class:`~baselines.ppo.race_vec_env.RaceVecEnv`:
     the copies as races of one simulation, with the same slot semantics (``spare_copies``
-    becomes its ``spare_races``).
+    becomes its ``spare_races``). ``restart="car"`` (batched only; default ``"race"``) restarts
+    each car in its slot as soon as it ends, so no slot waits (RaceVecEnv's car restarts).
     """
     if config.batched:
         if env != "race_v0" or config.role is not None or reset_below != 1:
@@ -91,7 +93,10 @@ def make_vec_env(
                 f"role={config.role!r}, reset_below={reset_below} given, but it needs env='race_v0', no role "
                 "and reset_below=1"
             )
-        return RaceVecEnv(config.env_kwargs, n_races=config.n_envs, spare_races=spare_copies)
+        return RaceVecEnv(config.env_kwargs, n_races=config.n_envs, spare_races=spare_copies, restart=restart)
+    if restart != "race":
+        raise ValueError(f"restart={restart!r} needs PPOConfig.batched=True (RaceVecEnv's car restarts); the "
+                         "per-copy adapter restarts a copy when all its agents have ended")
     if isinstance(env, str):
         factories = env_factories()
         if env not in factories:
@@ -299,6 +304,7 @@ def train_ppo(
     reset_below: int = 1,
     spare_copies: int = 0,
     vec_env: Any = None,
+    restart: str = "race",
 ) -> tuple[MaskedPPO, LearningCurve]:
     """Train PPO (shared parameters over all agents) and return ``(model, curve)``.
 
@@ -314,16 +320,19 @@ def train_ppo(
     by default): a copy resets once fewer than ``reset_below`` of its agents are running.
     ``spare_copies`` > 0 turns on slot recycling (off by default): extra env copies start new
     episodes in the slots of agents that have ended, so fewer rows are waiting slots.
+    ``restart="car"`` (``config.batched`` only; default ``"race"``) restarts each car in its
+    slot as soon as it ends, so no row waits (see :class:`RaceVecEnv`).
     ``vec_env``: a VecEnv built by the caller to train on instead (e.g. a ``RaceVecEnv`` on the
     harness's monitored race batch); ``env`` then only names the environment for the defaults
-    and the saved metadata, and ``opponent``, ``reset_below`` and ``spare_copies`` are unused.
+    and the saved metadata, and ``opponent``, ``reset_below``, ``spare_copies`` and ``restart`` are unused.
     """
     if config is None:
         if not isinstance(env, str):
             raise ValueError("train_ppo: pass a PPOConfig when env is a factory (the defaults are per env name)")
         config = default_config(env)
     if vec_env is None:
-        vec_env = make_vec_env(env, config, opponent, reset_below=reset_below, spare_copies=spare_copies)
+        vec_env = make_vec_env(env, config, opponent, reset_below=reset_below, spare_copies=spare_copies,
+                               restart=restart)
     curve = LearningCurve()
     try:
         model = build_model(vec_env, config)

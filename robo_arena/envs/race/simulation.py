@@ -12,7 +12,8 @@ call and one batch read of the physics state for all of them, which is what make
 races cheap (the per-step cost is mostly per call, not per car). The races lie on top of each
 other on one track, :data:`RACES_PER_SPACE` of them to a pymunk space. Cars of different races
 never collide or sense each other; each race has its own grid, step count, laps and
-positions, and :meth:`RaceSimulation.reset_races` restarts some races while the others go on.
+positions, and :meth:`RaceSimulation.reset_races` restarts some races while the others go on;
+with ghost cars (``car_collisions=False``) :meth:`RaceSimulation.reset_cars` restarts single cars.
 One thing is shared: the physics sub-step count of a control step follows the fastest car of
 all races, so a race of a batch is not bit-identical to the same race run alone (it is when
 every race of the batch is driven alike, e.g. R = 1; tested with the races in one space and
@@ -95,6 +96,7 @@ class RaceSimulation:
         self.sensing: TrackSensing | None = None
         self.steps = 0
         self.race_steps = np.zeros(n_races, np.int64)
+        self.car_steps = np.zeros(self.n, np.int64)
 
     # ------------------------------------------------------------------ reset
     def reset(self, rng: np.random.Generator) -> None:
@@ -114,6 +116,7 @@ class RaceSimulation:
         self.rng = rng
         self.steps = 0  # control steps since this reset (every race)
         self.race_steps = np.zeros(self.n_races, np.int64)  # control steps of each race's episode
+        self.car_steps = np.zeros(n, np.int64)  # control steps since each car's start (its lap clock)
         self.alive = np.ones(n, bool)  # still racing
         self.crashed = np.zeros(n, bool)
         self.finished = np.zeros(n, bool)
@@ -147,9 +150,33 @@ class RaceSimulation:
         if races.size and (races[0] < 0 or races[-1] >= self.n_races):
             raise ValueError(f"reset_races: race indices must be in [0, {self.n_races}), got {races.tolist()}")
         record_simulation_call()
-        cars = np.isin(self.race, races)
+        cars = np.flatnonzero(np.isin(self.race, races))
         self._place_cars(rng, races)
-        for index in np.flatnonzero(cars):
+        self._restart(cars)
+        self.race_steps[races] = 0
+
+    def reset_cars(self, cars, rng: np.random.Generator) -> None:
+        """Start the given cars (indices) anew, each on its own, while every other car goes on.
+
+        Only for cars that do not interact (``car_collisions=False``): a car returns to its own
+        grid place (a ``spread`` start draws one phase per car from ``rng``, in increasing car
+        order), at rest and racing, with laps, damage and distances cleared, and its
+        ``car_steps`` (the clock of its lap times) restarts at 0. ``race_steps`` is left alone:
+        the car's race no longer has one start.
+        """
+        if self.config.car_collisions:
+            raise ValueError("reset_cars needs car_collisions=False: a car restarted alone would land on the grid "
+                             "among cars of its race that it collides with")
+        cars = np.unique(np.asarray(cars, dtype=np.intp))
+        if cars.size and (cars[0] < 0 or cars[-1] >= self.n):
+            raise ValueError(f"reset_cars: car indices must be in [0, {self.n}), got {cars.tolist()}")
+        record_simulation_call()
+        self._place_cars(rng, cars=cars)
+        self._restart(cars)
+
+    def _restart(self, cars: np.ndarray) -> None:
+        """Clear the race state of ``cars`` (sorted indices), just placed at the start."""
+        for index in cars.tolist():
             # Out of the space and back: drops the contacts the car's shape still holds from
             # its crash, so a restarted race starts from the solver state of a fresh reset.
             # (Only the shape: removing a body would reorder pymunk's body array.)
@@ -173,7 +200,7 @@ class RaceSimulation:
         self.gear[cars] = 1
         self.controls[cars] = 0.0
         self.progress[cars] = 0.0
-        self.race_steps[races] = 0
+        self.car_steps[cars] = 0
         self._read_state()
         fresh = self.track.project(self.position[cars])
         fields = [old.copy() for old in self.projection]
@@ -234,11 +261,18 @@ class RaceSimulation:
         self.contacts = [ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)]) for space in self.spaces]
         self.states = BodyStates(self.spaces, cars_per_space)  # rows in car order, space after space
 
-    def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None) -> None:
-        """Put the cars of ``races`` (default all) at the start, at rest."""
+    def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None,
+                    cars: np.ndarray | None = None) -> None:
+        """Put the cars of ``races`` (default all), or the ``cars`` alone, at the start, at rest.
+        A spread start draws one phase per race, or one per car for ``cars``."""
         track, k = self.track, self.cars_per_race
-        races = np.arange(self.n_races) if races is None else races
-        slot = np.tile(np.arange(k), len(races))  # each car's place within its race
+        if cars is None:
+            races = np.arange(self.n_races) if races is None else races
+            cars = (races[:, None] * k + np.arange(k)).ravel()  # race after race, car order
+            groups, group_size = len(races), k
+        else:
+            groups, group_size = len(cars), 1
+        slot = cars % k  # each car's place within its race
         if self.config.start == "grid":
             rows = slot // 2
             column = slot % 2  # 0: left of the axis, 1: right, half a row further back
@@ -246,14 +280,14 @@ class RaceSimulation:
             s = track.length - back
             lateral = np.where(column == 0, 1.0, -1.0) * track.width / 4
         else:  # spread: evenly around the track from a random phase (one per race), on the axis
-            phase = np.repeat([rng.uniform(0.0, track.length) for _ in range(len(races))], k)
+            phase = np.repeat([rng.uniform(0.0, track.length) for _ in range(groups)], group_size)
             s = np.mod(phase + slot * track.length / k, track.length)
             lateral = np.zeros(len(slot))
         points, headings = track.point_at(s)
         normals = np.stack([-np.sin(headings), np.cos(headings)], axis=1)
         points = points + lateral[:, None] * normals
-        bodies = [self.bodies[i] for r in races.tolist() for i in range(r * k, (r + 1) * k)]
-        for body, point, heading in zip(bodies, points, headings):
+        for index, point, heading in zip(cars.tolist(), points, headings):
+            body = self.bodies[index]
             body.position = (float(point[0]), float(point[1]))
             body.angle = float(heading)
             body.velocity = (0.0, 0.0)
@@ -306,6 +340,7 @@ class RaceSimulation:
         self.crashed |= crashed_now
         self.steps += 1
         self.race_steps += 1
+        self.car_steps += 1
         self._read_state()
         finished_now = self._update_progress(alive_before & ~crashed_now, contact_now)
         reward = self._reward(alive_before, crashed_now)
@@ -357,7 +392,7 @@ class RaceSimulation:
         self.s = projection.s
         self.track_index = projection.index
         self.net_distance += delta
-        time = self.race_steps[self.race] * self.dt  # (n,) s into each car's race
+        time = self.car_steps * self.dt  # (n,) s since each car's start
         completed = racing & (self.net_distance >= (self.lap + 1) * track.length)
         finished_now = np.zeros(self.n, bool)
         for index in np.flatnonzero(completed):

@@ -395,3 +395,11 @@ def test_cli_trains_and_saves(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
     assert "total-timesteps" in capsys.readouterr().out
+    batched = ["--batched", "--restart", "car", "--total-timesteps", "256", "--n-envs", "2", "--n-steps", "64",
+               "--batch-size", "64", "--n-epochs", "1", "--no-progress-bar", "--curve", str(tmp_path / "car.csv"),
+               "--env-kwargs", '{"n_cars": 2, "max_steps": 30}']
+    assert main(batched) == 0
+    rows = (tmp_path / "car.csv").read_text().splitlines()
+    assert len(rows) - 1 >= 256 // 30  # a record per car episode: at least one per slot and time limit
+    with pytest.raises(ValueError, match="needs PPOConfig.batched=True"):
+        main(["--restart", "car", "--total-timesteps", "64", "--n-envs", "1", "--n-steps", "64"])

@@ -211,24 +211,27 @@ def test_car_restarts_start_each_car_anew_in_its_slot_at_once():
     venv.seed(0)
     first = venv.reset()
     left_and_brake = np.array([[2, 1], [0, 2]])  # car 0 steers left into the wall; car 1 brakes at rest
-    observations, ends = [first[0]], []
+    observations, rewards, ends = [first[0]], [], []
     for t in range(1, 100):
         venv.step_async(left_and_brake)
-        obs, _, dones, infos = venv.step_wait()
+        obs, reward, dones, infos = venv.step_wait()
         assert venv.step_live.all() and venv.live.all()
         for slot in np.flatnonzero(dones):
             info = infos[slot]
             summary = info["env_episode"]
             assert list(summary["agent_infos"]) == [f"car_{slot}"] and summary["l"] == info["episode"]["l"]
             assert np.array_equal(obs[slot], first[slot])  # the new car at the start
+            assert np.array_equal(venv.sim.observe(np.array([slot]))[0], first[slot])  # as its state says
             ends.append((t, slot, info["episode"]["l"], info["crashed"], info["TimeLimit.truncated"]))
         observations.append(info["terminal_observation"] if dones[0] else obs[0])
+        rewards.append(reward[0])
     crash_steps = [t for t, slot, _, crashed, _ in ends if slot == 0]
     first_crash = crash_steps[0]
     assert first_crash < 30 and crash_steps == list(range(first_crash, 100, first_crash))  # each episode alike
     assert all(crashed and not truncated for _, slot, _, crashed, truncated in ends if slot == 0)
     assert np.array_equal(np.stack(observations[first_crash + 1 : 2 * first_crash + 1]),
                           np.stack(observations[1 : first_crash + 1]))
+    assert rewards[first_crash : 2 * first_crash] == rewards[:first_crash]  # progress to the same bit
     assert [(t, length, crashed, truncated) for t, slot, length, crashed, truncated in ends if slot == 1] == [
         (60, 60, False, True)]  # its own clock: 60 steps, though car 0 restarted meanwhile
     assert venv.sim.car_steps.tolist() == [99 % first_crash, 39]
@@ -254,6 +257,13 @@ def test_car_restarts_are_refused_where_cars_could_interact():
     ghosts.reset(np.random.default_rng(0))
     with pytest.raises(ValueError, match=r"car indices must be in \[0, 4\)"):
         ghosts.reset_cars([4], np.random.default_rng(0))
+    spread = RaceSimulation(RaceConfig(track="circuit", n_cars=2, car_collisions=False, start="spread"), n_races=2)
+    spread.reset(np.random.default_rng(0))
+    before = spread.position.copy()
+    spread.reset_cars([1, 2], np.random.default_rng(1))  # one phase each, on the centreline
+    assert np.array_equal(spread.position[[0, 3]], before[[0, 3]])
+    assert not np.allclose(spread.position[[1, 2]], before[[1, 2]])
+    assert np.allclose(spread.projection.lateral[[1, 2]], 0.0, atol=1e-9) and spread.alive.all()
 
 
 def test_car_restarts_train_reproducibly_on_live_rows_only():

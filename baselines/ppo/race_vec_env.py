@@ -158,6 +158,7 @@ class RaceVecEnv(VecEnv):
         self.np_random, _ = seeding.np_random(None)
         self._has_reset = False
         self._actions: np.ndarray | None = None
+        self._start_obs: np.ndarray | None = None
         self.closed = False
 
     # -- seeding and resets -------------------------------------------------------------
@@ -181,6 +182,10 @@ class RaceVecEnv(VecEnv):
         self.car_running[:] = False
         self.car_running[: self.num_envs] = True
         self._obs[:] = sim.observe(np.arange(self.num_envs))
+        # restart="car" without sensor noise: a car at rest on its grid place always sees the
+        # same, so a restarted car gets the first observation of its place from here
+        cached = self.restart == "car" and self.config.sensor_noise == 0 and self.config.start == "grid"
+        self._start_obs = self._obs[: self.n_cars].copy() if cached else None
         self.live[:] = True
         self.step_live = self.live.copy()
         self._ep_return[:] = 0.0
@@ -203,7 +208,8 @@ class RaceVecEnv(VecEnv):
             raise ValueError(
                 f"RaceVecEnv: actions have shape {actions.shape}; expected {(self.num_envs, *self.action_space.shape)}"
             )
-        batch = actions[live]
+        every_car = self.restart == "car"  # every slot live, slot s holds car s
+        batch = actions if every_car else actions[live]
         if self.discrete:
             bad = (batch < 0) | (batch >= self.action_space.nvec)
             if bad.any():
@@ -219,12 +225,15 @@ class RaceVecEnv(VecEnv):
                 slot = int(np.flatnonzero(live)[np.flatnonzero(~finite)[0]])
                 raise ValueError(f"RaceVecEnv: action of slot {slot} is not finite: {actions[slot].tolist()}")
             batch = np.clip(batch, self._low, self._high)
-        controls = np.zeros((self.sim.n, 4))
         if self.discrete:
             pair = batch.astype(np.intp, copy=False) @ self._pair_weights
-            controls[self.slot_car[live]] = self._pair_controls[pair]
+            rows = self._pair_controls[pair]
         else:
-            controls[self.slot_car[live]] = action_controls(self.config.action_type, batch)
+            rows = action_controls(self.config.action_type, batch)
+        if every_car:
+            return rows
+        controls = np.zeros((self.sim.n, 4))
+        controls[self.slot_car[live]] = rows
         return controls
 
     def step_wait(self):
@@ -238,7 +247,7 @@ class RaceVecEnv(VecEnv):
         self.step_live = step_live
         events = sim.step(self._controls(actions, step_live))
         cars = self.slot_car[step_live]  # the cars that acted, in slot order
-        observations = sim.observe(cars)  # their rows only: parked cars are not sensed
+        observations = sim.observe(None if self.restart == "car" else cars)  # parked cars are not sensed
         car_terminated = events.crashed[cars] | events.finished[cars]
         clock = sim.car_steps[cars] if self.restart == "car" else sim.race_steps[sim.race[cars]]
         car_truncated = ~car_terminated & (clock >= self.config.max_steps)
@@ -314,7 +323,7 @@ class RaceVecEnv(VecEnv):
                                           "agent_infos": {self.agents[j]: final}}
         sim = self.sim
         sim.reset_cars(cars, self.np_random)
-        self._obs[slots] = sim.observe(cars)
+        self._obs[slots] = sim.observe(cars) if self._start_obs is None else self._start_obs[cars % self.n_cars]
         self._ep_return[slots] = 0.0
         self._ep_len[slots] = 0
         self._car_t0[cars] = time.perf_counter()

@@ -424,6 +424,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--env-kwargs", default="{}", help='JSON dict merged into env_kwargs, e.g. \'{"n_cars": 4}\'')
     parser.add_argument("--save", default=None, help="write the trained model to this .zip")
     parser.add_argument("--curve", default=None, help="write the learning curve to this .csv (and a .png beside it)")
+    parser.add_argument("--restart", choices=("race", "car"), default="race",
+                        help="with --batched: 'car' restarts each car in its slot as soon as it ends, so no slot "
+                             "waits (ghost cars, lasers7); default 'race': a race restarts when all its cars have ended")
     docs = field_docs()
     for f in dataclasses.fields(PPOConfig):
         if f.name == "env_kwargs":
@@ -455,7 +458,7 @@ def main(argv: list[str] | None = None) -> int:
     changes["env_kwargs"] = json.loads(args.env_kwargs)
     config = config.replace(**changes)
     start = time.perf_counter()
-    model, curve = train_ppo(args.env, config)
+    model, curve = train_ppo(args.env, config, restart=args.restart)
     minutes = (time.perf_counter() - start) / 60
     if curve.records and "captured" in curve.records[0]:
         last = curve.records[-20:]

@@ -543,10 +543,9 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-clean-laps-v0-ga-seed003-budget": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 --seeds 5 --executor process "
         "--workers 2 --out results/published/race-clean-laps-v0-ga-seed003-budget (2026-12-15, late); seeds 5, "
-        "6 and 8 added with --seeds 10 (seeds 7 and 9 were cut short by the session's end: rerun the command to add "
-        "them)",
+        "6 and 8 added with --seeds 10, seeds 7 and 9 with the same command on 2026-12-19",
         "one clean lap within the task's default budget of 20,000,000 agent-steps (Must show 3 of issue 6): "
-        "3 to 39 minutes a run, two at a time; 8 seeds so far, 10 planned as seed 003 ran (no finding rests on it)",
+        "3 to 57 minutes a run, two at a time; 10 seeds, as seed 003 ran (no finding rests on it)",
     ),
     "race-clean-laps-v0-target10": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 10 --methods ppo --seeds 2 --budget 2000000 "

@@ -130,6 +130,8 @@ class RaceSimulation:
         self.controls = np.zeros((n, 4))
         self._read_state()
         projection = self.track.project(self.position)
+        # A grid place's projection, by place (race 0's cars): what reset_cars gives a car there.
+        self._grid_projection = TrackProjection(*(field[: self.cars_per_race].copy() for field in projection))
         self.track_index = projection.index
         self.s = projection.s
         # Net distance relative to the start line: cars start "behind" it (s - L), so the
@@ -172,10 +174,14 @@ class RaceSimulation:
             raise ValueError(f"reset_cars: car indices must be in [0, {self.n}), got {cars.tolist()}")
         record_simulation_call()
         self._place_cars(rng, cars=cars)
-        self._restart(cars)
+        if self.config.start == "grid":  # the place's projection from the last reset, not a new search
+            self._restart(cars, TrackProjection(*(field[cars % self.cars_per_race] for field in self._grid_projection)))
+        else:
+            self._restart(cars)
 
-    def _restart(self, cars: np.ndarray) -> None:
-        """Clear the race state of ``cars`` (sorted indices), just placed at the start."""
+    def _restart(self, cars: np.ndarray, fresh: TrackProjection | None = None) -> None:
+        """Clear the race state of ``cars`` (sorted indices), just placed at the start
+        (``fresh``: their projection onto the track, if known)."""
         for index in cars.tolist():
             # Out of the space and back: drops the contacts the car's shape still holds from
             # its crash, so a restarted race starts from the solver state of a fresh reset.
@@ -202,7 +208,8 @@ class RaceSimulation:
         self.progress[cars] = 0.0
         self.car_steps[cars] = 0
         self._read_state()
-        fresh = self.track.project(self.position[cars])
+        if fresh is None:
+            fresh = self.track.project(self.position[cars])
         fields = [old.copy() for old in self.projection]
         for field, new in zip(fields, fresh):
             field[cars] = new
@@ -263,29 +270,35 @@ class RaceSimulation:
 
     def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None,
                     cars: np.ndarray | None = None) -> None:
-        """Put the cars of ``races`` (default all), or the ``cars`` alone, at the start, at rest.
-        A spread start draws one phase per race, or one per car for ``cars``."""
+        """Put the cars of ``races`` (default all: a reset), or the ``cars`` alone, at the start,
+        at rest. A spread start draws one phase per race, or one per car for ``cars``; a grid
+        start puts ``cars`` on the places computed at the last reset."""
         track, k = self.track, self.cars_per_race
-        if cars is None:
-            races = np.arange(self.n_races) if races is None else races
+        alone = cars is not None
+        if not alone:
+            everyone = races is None
+            races = np.arange(self.n_races) if everyone else races
             cars = (races[:, None] * k + np.arange(k)).ravel()  # race after race, car order
-            groups, group_size = len(races), k
-        else:
-            groups, group_size = len(cars), 1
         slot = cars % k  # each car's place within its race
-        if self.config.start == "grid":
-            rows = slot // 2
-            column = slot % 2  # 0: left of the axis, 1: right, half a row further back
-            back = GRID_FRONT_GAP + rows * GRID_ROW_SPACING + column * GRID_ROW_SPACING / 2
-            s = track.length - back
-            lateral = np.where(column == 0, 1.0, -1.0) * track.width / 4
-        else:  # spread: evenly around the track from a random phase (one per race), on the axis
-            phase = np.repeat([rng.uniform(0.0, track.length) for _ in range(groups)], group_size)
-            s = np.mod(phase + slot * track.length / k, track.length)
-            lateral = np.zeros(len(slot))
-        points, headings = track.point_at(s)
-        normals = np.stack([-np.sin(headings), np.cos(headings)], axis=1)
-        points = points + lateral[:, None] * normals
+        if self.config.start == "grid" and alone:
+            points, headings = self._grid_pose[0][slot], self._grid_pose[1][slot]
+        else:
+            if self.config.start == "grid":
+                rows = slot // 2
+                column = slot % 2  # 0: left of the axis, 1: right, half a row further back
+                back = GRID_FRONT_GAP + rows * GRID_ROW_SPACING + column * GRID_ROW_SPACING / 2
+                s = track.length - back
+                lateral = np.where(column == 0, 1.0, -1.0) * track.width / 4
+            else:  # spread: evenly around the track from a random phase (one per race or car), on the axis
+                groups, group_size = (len(cars), 1) if alone else (len(races), k)
+                phase = np.repeat([rng.uniform(0.0, track.length) for _ in range(groups)], group_size)
+                s = np.mod(phase + slot * track.length / k, track.length)
+                lateral = np.zeros(len(slot))
+            points, headings = track.point_at(s)
+            normals = np.stack([-np.sin(headings), np.cos(headings)], axis=1)
+            points = points + lateral[:, None] * normals
+            if not alone and everyone:  # race 0's places, by place
+                self._grid_pose = (points[:k].copy(), headings[:k].copy())
         for index, point, heading in zip(cars.tolist(), points, headings):
             body = self.bodies[index]
             body.position = (float(point[0]), float(point[1]))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
@@ -12,6 +14,7 @@ from baselines.ppo.train import load, make_vec_env, save, train_ppo
 from baselines.ppo.vec_env import ParallelEnvVecEnv
 from robo_arena import race_v0
 from robo_arena.envs.race.config import RaceConfig
+from robo_arena.envs.race.env import RaceEnv
 from robo_arena.envs.race.simulation import RACES_PER_SPACE, RaceSimulation
 from robo_arena.sim.parallel_env import simulation_calls
 
@@ -249,6 +252,9 @@ def test_car_restarts_are_refused_where_cars_could_interact():
         RaceVecEnv(dict(LASERS), spare_races=1, restart="car")
     with pytest.raises(ValueError, match="needs PPOConfig.batched=True"):
         make_vec_env("race_v0", PPOConfig(n_envs=1), restart="car")
+    charged_by_races = SimpleNamespace(n_races=1, env=RaceEnv(**LASERS))  # like the harness's monitored batch
+    with pytest.raises(ValueError, match=r"needs a simulation with reset_cars\(\); SimpleNamespace has none"):
+        RaceVecEnv(simulation=charged_by_races, n_races=1, restart="car")
     colliding = RaceSimulation(RaceConfig(track="circuit", n_cars=2, car_collisions=True))
     colliding.reset(np.random.default_rng(0))
     with pytest.raises(ValueError, match="reset_cars needs car_collisions=False"):

@@ -263,6 +263,13 @@ def test_car_restarts_are_refused_where_cars_could_interact():
     ghosts.reset(np.random.default_rng(0))
     with pytest.raises(ValueError, match=r"car indices must be in \[0, 4\)"):
         ghosts.reset_cars([4], np.random.default_rng(0))
+    at_start = ghosts.position.copy(), ghosts.heading.copy(), ghosts.projection.s.copy()
+    for _ in range(20):
+        ghosts.step(np.tile([0.3, 1.0, 0.0, 0.0], (4, 1)))
+    ghosts.reset_cars([3], np.random.default_rng(0))  # race 1's second car: back on its own place
+    assert [np.array_equal(now[3], then[3]) for now, then in
+            zip((ghosts.position, ghosts.heading, ghosts.projection.s), at_start)] == [True] * 3
+    assert not np.array_equal(ghosts.position[2], at_start[0][2])
     spread = RaceSimulation(RaceConfig(track="circuit", n_cars=2, car_collisions=False, start="spread"), n_races=2)
     spread.reset(np.random.default_rng(0))
     before = spread.position.copy()

@@ -130,8 +130,11 @@ class RaceSimulation:
         self.controls = np.zeros((n, 4))
         self._read_state()
         projection = self.track.project(self.position)
-        # A grid place's projection, by place (race 0's cars): what reset_cars gives a car there.
-        self._grid_projection = TrackProjection(*(field[: self.cars_per_race].copy() for field in projection))
+        # A grid start's places as race 0's cars stand on them, by place: where reset_cars puts
+        # a car back, with the projection this reset found there.
+        k = self.cars_per_race
+        self._grid_start = None if config.start != "grid" else (
+            self.position[:k].copy(), self.heading[:k].copy(), TrackProjection(*(field[:k].copy() for field in projection)))
         self.track_index = projection.index
         self.s = projection.s
         # Net distance relative to the start line: cars start "behind" it (s - L), so the
@@ -173,10 +176,13 @@ class RaceSimulation:
         if cars.size and (cars[0] < 0 or cars[-1] >= self.n):
             raise ValueError(f"reset_cars: car indices must be in [0, {self.n}), got {cars.tolist()}")
         record_simulation_call()
-        self._place_cars(rng, cars=cars)
-        if self.config.start == "grid":  # the place's projection from the last reset, not a new search
-            self._restart(cars, TrackProjection(*(field[cars % self.cars_per_race] for field in self._grid_projection)))
+        if self.config.start == "grid":  # the place as the last reset computed it, not anew
+            position, heading, projection = self._grid_start
+            place = cars % self.cars_per_race
+            self._set_at_rest(cars, position[place], heading[place])
+            self._restart(cars, TrackProjection(*(field[place] for field in projection)))
         else:
+            self._place_cars(rng, cars=cars)
             self._restart(cars)
 
     def _restart(self, cars: np.ndarray, fresh: TrackProjection | None = None) -> None:
@@ -270,35 +276,32 @@ class RaceSimulation:
 
     def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None,
                     cars: np.ndarray | None = None) -> None:
-        """Put the cars of ``races`` (default all: a reset), or the ``cars`` alone, at the start,
-        at rest. A spread start draws one phase per race, or one per car for ``cars``; a grid
-        start puts ``cars`` on the places computed at the last reset."""
+        """Put the cars of ``races`` (default all), or the ``cars`` alone, at the start, at rest.
+        A spread start draws one phase per race, or one per car for ``cars``."""
         track, k = self.track, self.cars_per_race
-        alone = cars is not None
-        if not alone:
-            everyone = races is None
-            races = np.arange(self.n_races) if everyone else races
+        if cars is None:
+            races = np.arange(self.n_races) if races is None else races
             cars = (races[:, None] * k + np.arange(k)).ravel()  # race after race, car order
-        slot = cars % k  # each car's place within its race
-        if self.config.start == "grid" and alone:
-            points, headings = self._grid_pose[0][slot], self._grid_pose[1][slot]
+            groups, group_size = len(races), k
         else:
-            if self.config.start == "grid":
-                rows = slot // 2
-                column = slot % 2  # 0: left of the axis, 1: right, half a row further back
-                back = GRID_FRONT_GAP + rows * GRID_ROW_SPACING + column * GRID_ROW_SPACING / 2
-                s = track.length - back
-                lateral = np.where(column == 0, 1.0, -1.0) * track.width / 4
-            else:  # spread: evenly around the track from a random phase (one per race or car), on the axis
-                groups, group_size = (len(cars), 1) if alone else (len(races), k)
-                phase = np.repeat([rng.uniform(0.0, track.length) for _ in range(groups)], group_size)
-                s = np.mod(phase + slot * track.length / k, track.length)
-                lateral = np.zeros(len(slot))
-            points, headings = track.point_at(s)
-            normals = np.stack([-np.sin(headings), np.cos(headings)], axis=1)
-            points = points + lateral[:, None] * normals
-            if not alone and everyone:  # race 0's places, by place
-                self._grid_pose = (points[:k].copy(), headings[:k].copy())
+            groups, group_size = len(cars), 1
+        slot = cars % k  # each car's place within its race
+        if self.config.start == "grid":
+            rows = slot // 2
+            column = slot % 2  # 0: left of the axis, 1: right, half a row further back
+            back = GRID_FRONT_GAP + rows * GRID_ROW_SPACING + column * GRID_ROW_SPACING / 2
+            s = track.length - back
+            lateral = np.where(column == 0, 1.0, -1.0) * track.width / 4
+        else:  # spread: evenly around the track from a random phase (one per race or car), on the axis
+            phase = np.repeat([rng.uniform(0.0, track.length) for _ in range(groups)], group_size)
+            s = np.mod(phase + slot * track.length / k, track.length)
+            lateral = np.zeros(len(slot))
+        points, headings = track.point_at(s)
+        normals = np.stack([-np.sin(headings), np.cos(headings)], axis=1)
+        self._set_at_rest(cars, points + lateral[:, None] * normals, headings)
+
+    def _set_at_rest(self, cars: np.ndarray, points: np.ndarray, headings: np.ndarray) -> None:
+        """Put the bodies of ``cars`` at ``points`` (k, 2) facing ``headings`` (k,), at rest."""
         for index, point, heading in zip(cars.tolist(), points, headings):
             body = self.bodies[index]
             body.position = (float(point[0]), float(point[1]))

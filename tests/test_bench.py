@@ -118,12 +118,13 @@ def test_tiny_grid_writes_the_report(tmp_path):
     report = write_report(tmp_path).read_text()
     header = next(line for line in report.splitlines() if line.startswith("| method"))
     assert header == "| " + " | ".join(COLUMNS) + " |"
-    for name in ("cost_boxplot_race-clean-laps-v0_target_1_.png", "curves_race-clean-laps-v0_target_1_.png"):
+    for name in ("cost_boxplot_race-clean-laps-v0_target_1_.png", "curves_race-clean-laps-v0_target_1_.png",
+                 "survival_race-clean-laps-v0_target_1_.png"):
         image = tmp_path / name
         assert image.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and image.stat().st_size > 5000
         assert f"({name})" in report
     bbr_row = next(line for line in report.splitlines() if line.startswith("| bbr"))
-    assert "| 100% |" in bbr_row
+    assert "| 2/2 [0.34, 1.00] | 0 |" in bbr_row  # solved runs, Wilson interval, none censored
     export = json.loads((tmp_path / "marl_eval.json").read_text())
     assert set(export["race"]["race-clean-laps-v0[target=1]"]) == {"bbr", "random"}
 

@@ -9,14 +9,19 @@ from robo_arena.bench import findings
 from robo_arena.bench.findings import (
     HELD,
     INCONCLUSIVE,
+    NOT_COMPARABLE,
     NOT_HELD,
     NOT_RUN,
+    VERDICTS,
     Data,
+    Finding,
+    Measurement,
     compare_costs,
     compare_scores,
-    difference_ci,
     directional_verdict,
     equivalence_verdict,
+    mean_difference,
+    p_value_verdict,
 )
 from robo_arena.bench.grid import append_result
 from robo_arena.bench.results_page import headline_table, readme_headline, render_results_page
@@ -41,12 +46,42 @@ def test_every_finding_has_a_row_with_n_and_a_ci_or_a_reason():
     for finding, row in zip(findings.FINDINGS, rows):
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert finding.id in cells[1]
-        verdict = cells[-1].strip("*")
-        assert verdict in (HELD, NOT_HELD, INCONCLUSIVE, NOT_RUN)
+        verdict = cells[-1].split(" (our data: ")[0].strip("*")
+        assert verdict in VERDICTS
         if verdict == NOT_RUN:
             assert cells[2].startswith("not run here: ")  # with the reason
         else:
-            assert int(cells[3].split()[0]) > 0 and "[" in cells[4]  # n and an interval
+            assert int(cells[3].split()[0]) > 0 and ("[" in cells[4] or " p " in cells[4] or "log-rank" in cells[4])
+        if verdict == NOT_COMPARABLE:  # what the data say, and why not comparable, in one line
+            assert "(our data: " in cells[-1]
+            assert f"*Why not comparable:* {'; '.join(finding.differences())}." in page
+
+
+def test_decision_rules_come_before_the_numbers():
+    page = (ROOT / "docs" / "results.md").read_text()
+    rules, summaries, table = (page.index("## Decision rules"), page.index("## How the numbers are summarised"),
+                               page.index("## Findings"))
+    assert rules < summaries < table
+    assert "Wilson" in page[summaries:table] and "Kaplan-Meier" in page[summaries:table]
+    assert "bootstrap interval" not in page  # retired: zero-width intervals on 0/5 or n = 3
+
+
+def test_no_finding_about_evolved_controllers_is_credited_from_bbr_only_data(tmp_path):
+    for finding in findings.FINDINGS:
+        if finding.evolved_claim and finding.fixed_data_only:
+            m = finding.assess(Data(ROOT / "results"), tmp_path / f"{finding.id}.png")
+            assert m.verdict in (NOT_COMPARABLE, NOT_RUN), finding.id
+
+    def held(data, figure):
+        return Measurement("ours", "3 + 3", "[1, 2]", HELD)
+
+    bbr_only = Finding("x", "seed 004", "claim", "ref", (), held, evolved_claim=True, fixed_data_only=True)
+    m = bbr_only.assess(None, tmp_path / "x.png")
+    assert m.verdict == NOT_COMPARABLE and m.data_verdict == HELD and "BBR" in m.why_not_comparable
+    other_budget = Finding("y", "seed 001", "claim", "ref", (), held, differs=("budget: a quarter",))
+    assert other_budget.assess(None, tmp_path / "y.png").why_not_comparable == "budget: a quarter"
+    same = Finding("z", "seed 001", "claim", "ref", (), held, evolved_claim=True)
+    assert same.assess(None, tmp_path / "z.png").verdict == HELD  # evolved claim, evolved data, same conditions
 
 
 def test_readme_headline_table_is_the_generated_one():
@@ -57,17 +92,27 @@ def test_readme_headline_table_is_the_generated_one():
 def test_difference_interval_and_verdicts():
     rng = np.random.default_rng(0)
     low_cost, high_cost = rng.normal(10, 1, 10), rng.normal(20, 1, 10)
-    diff, low, high = difference_ci(high_cost, low_cost)
+    diff, low, high = mean_difference(high_cost, low_cost)
     assert 9 < diff < 11 and low < diff < high and low > 0
+    # Welch's interval by its formula: diff -/+ t(0.975, Welch-Satterthwaite df) * standard error
+    va, vb = np.var(high_cost, ddof=1) / 10, np.var(low_cost, ddof=1) / 10
+    df = (va + vb) ** 2 / (va ** 2 / 9 + vb ** 2 / 9)
+    from scipy.stats import t
+
+    half = t.ppf(0.975, df) * np.sqrt(va + vb)
+    assert (low, high) == pytest.approx((diff - half, diff + half))
     assert directional_verdict(low, high) == HELD
     assert directional_verdict(-high, -low) == NOT_HELD
     assert directional_verdict(-1.0, 1.0) == INCONCLUSIVE
+    assert directional_verdict(float("nan"), float("nan")) == INCONCLUSIVE
     assert equivalence_verdict(-0.1, 0.15) == HELD
     assert equivalence_verdict(0.3, 0.5) == NOT_HELD
     assert equivalence_verdict(-0.1, 0.5) == INCONCLUSIVE
-    assert difference_ci([1, 1, 1], [0, 0, 0]) == (1.0, 1.0, 1.0)  # no spread: a point
-    paired = difference_ci([1.0, 2.0, 3.0], [0.5, 1.5, 2.5], paired=True)
-    assert paired == (0.5, 0.5, 0.5)
+    no_spread = mean_difference([1, 1, 1], [0, 0, 0])  # no spread: no interval, never a zero-width one
+    assert no_spread[0] == 1.0 and np.isnan(no_spread[1]) and np.isnan(no_spread[2])
+    assert np.isnan(mean_difference([1.0, 2.0, 3.0], [0.5, 1.5, 2.5], paired=True)[1])
+    assert p_value_verdict(0.01, 0.99) == HELD and p_value_verdict(0.99, 0.01) == NOT_HELD
+    assert p_value_verdict(0.03, 0.97) == INCONCLUSIVE
 
 
 def _grid(tmp_path, method, costs, solved, scores=None, budget=1000):
@@ -83,24 +128,23 @@ def _grid(tmp_path, method, costs, solved, scores=None, budget=1000):
     return Data(tmp_path)
 
 
-def test_cost_claim_needs_the_cheaper_method_to_have_reached_the_target(tmp_path):
+def test_cost_claims_respect_censoring(tmp_path):
     data = _grid(tmp_path, "a", [10, 12, 11, 9, 10], [True] * 5)
     _grid(tmp_path, "b", [50, 55, 60, 52, 58], [True] * 5)
     assert compare_costs(data, "toy-v0", "a", "b", tmp_path / "f.png", "cost").verdict == HELD
     assert compare_costs(data, "toy-v0", "b", "a", tmp_path / "f.png", "cost").verdict == NOT_HELD
-    # cheap only because it stopped short, on a smaller budget: its costs are lower bounds
+    # cheap only because it stopped short (censored below b's costs): its costs are lower bounds
     _grid(tmp_path, "c", [10, 12, 11, 9, 10], [False] * 5, budget=100)
     m = compare_costs(data, "toy-v0", "c", "b", tmp_path / "f.png", "cost")
-    assert m.verdict == INCONCLUSIVE and any("never reached the target" in line for line in m.detail)
-    # on the same budget, never getting there while the other always did refutes "cheaper"
-    _grid(tmp_path, "e", [10, 12, 11, 9, 10], [False] * 5)
-    m = compare_costs(data, "toy-v0", "e", "b", tmp_path / "f.png", "cost")
-    assert m.verdict == NOT_HELD and any("the verdict rests on this" in line for line in m.detail)
-    # a method that never got there, charged more than one that did: the claim for it is refuted
+    assert m.verdict == INCONCLUSIVE and any(line.startswith("Why not decided") for line in m.detail)
+    assert "not reached (5 of 5 censored)" in m.ours and "median 55" in m.ours
+    # a method that never got there, censored above the other's solved costs: the claim for it is refuted
     _grid(tmp_path, "d", [100, 120, 110, 90, 100], [False] * 5)
-    assert compare_costs(data, "toy-v0", "d", "a", tmp_path / "f.png", "cost").verdict == NOT_HELD
+    m = compare_costs(data, "toy-v0", "d", "a", tmp_path / "f.png", "cost")
+    assert m.verdict == NOT_HELD and "log-rank" in m.ci
+    assert any("Fisher" in line and "0/5" in line for line in m.detail)
     # ... but it cannot be shown to cost more than another that never got there either
-    assert compare_costs(data, "toy-v0", "e", "d", tmp_path / "f.png", "cost").verdict == INCONCLUSIVE
+    assert compare_costs(data, "toy-v0", "c", "d", tmp_path / "f.png", "cost").verdict == INCONCLUSIVE
     assert (tmp_path / "f.png").stat().st_size > 0
 
 
@@ -119,7 +163,7 @@ def test_report_command_on_a_directory_of_grids_writes_the_page(tmp_path, capsys
     page = tmp_path / "site" / "results.md"
     assert main(["report", str(tmp_path), "--page", str(page)]) == 0
     text = page.read_text()
-    assert "| `toy-v0` | a | 2 | 100% |" in text
+    assert "| `toy-v0` | a | 2 | 2/2 [34%, 100%] | 10 episodes |" in text
     assert (tmp_path / "published" / "toy-v0" / "report.md").exists()
     empty = tmp_path / "nothing"
     empty.mkdir()

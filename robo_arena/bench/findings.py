@@ -1,19 +1,22 @@
 """The source papers' findings, each re-measured from committed results files.
 
 A :class:`Finding` names a claim of one of the seed papers, where our data for it lives
-(a grid of the harness under ``results/published/<task>/`` or a study's JSON lines), and a
-function that turns those records into a :class:`Measurement`: what we measured, over how
-many runs (n), a 95 % confidence interval, a figure and a verdict:
+(a grid of the harness under ``results/published/<task>/`` or a study's JSON lines), the ways
+our conditions differ from the paper's, and a function that turns those records into a
+:class:`Measurement`: what we measured, over how many runs (n), the interval or test the
+verdict rests on, a figure and a verdict (:data:`DECISION_RULES` states the rules):
 
-* ``held`` — the 95 % interval of the difference lies on the claimed side of zero (for a claim
-  of "little difference": inside the stated equivalence margin);
-* ``not held`` — it lies on the other side (or outside the margin);
-* ``inconclusive`` — the interval straddles the boundary, or the data cannot decide (runs that
-  never reached the target only give a lower bound of their cost);
-* ``not run`` — the grid or study is not in the results; the finding says why and how to run it.
+* ``held`` / ``not held`` — the data decide for or against the claim;
+* ``inconclusive`` — they cannot decide;
+* ``not comparable`` — our conditions differ from the paper's (physics, budget, target, or a
+  claim about evolved controllers measured on fixed behaviours only): what our data say is
+  shown, but it neither confirms nor refutes the paper;
+* ``not run`` — the grid or study is not in the results; the finding says why.
 
-Intervals are percentile bootstraps (scipy, 10,000 resamples, fixed generator), so the page
-is a pure function of the results files: :func:`robo_arena.bench.results_page.write_results_page`
+Costs of runs that did not reach their target are censored (lower bounds) and are judged by
+the log-rank test on Kaplan-Meier curves; success counts by Fisher's exact test; scores by
+Welch's t interval (:mod:`robo_arena.bench.stats`). There is no resampling, so the page is a
+pure function of the results files: :func:`robo_arena.bench.results_page.write_results_page`
 rebuilds ``docs/results.md`` byte for byte.
 """
 
@@ -27,20 +30,51 @@ import numpy as np
 from scipy import stats
 
 from robo_arena.bench.grid import load_results
-from robo_arena.bench.stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, bootstrap_ci
+from robo_arena.bench.stats import (
+    compare_success,
+    compare_survival,
+    iqm,
+    kaplan_meier,
+    km_median,
+    probability_of_improvement,
+    wilson_interval,
+)
 
-HELD, NOT_HELD, INCONCLUSIVE, NOT_RUN = "held", "not held", "inconclusive", "not run"
+HELD, NOT_HELD, INCONCLUSIVE, NOT_COMPARABLE, NOT_RUN = "held", "not held", "inconclusive", "not comparable", "not run"
+VERDICTS = (HELD, NOT_HELD, INCONCLUSIVE, NOT_COMPARABLE, NOT_RUN)
 EQUIVALENCE_MARGIN = 0.2  # "differ little": the difference of mean scores lies within +-0.2
+ALPHA = 0.025  # each one-sided test (two-sided 5 %)
+BUDGET_SHARE = 0.5  # a budget below half the paper's makes a finding not comparable
+
+DECISION_RULES = (
+    f"**Cost claims** (\"A needs less to reach the target than B\"): a run that did not reach the target "
+    "has a censored cost (a lower bound), so costs are compared by the one-sided log-rank test of the two "
+    f"Kaplan-Meier curves of cost to success: **held** when A's curve is lower at p < {ALPHA}, **not held** "
+    f"when B's is, **inconclusive** otherwise or when no run of either reached the target. Fisher's exact "
+    "test of the success counts is shown beside it.",
+    f"**Success claims** (\"A succeeds more often than B\"): Fisher's exact test, one-sided, p < {ALPHA}; each "
+    "rate with its 95 % Wilson interval.",
+    "**Score claims** (\"A scores higher than B\"): the 95 % Welch t interval of the difference of mean scores "
+    "lies above 0 (held), below 0 (not held), or straddles it (inconclusive); for \"differ little\" the "
+    f"interval must lie within ±{EQUIVALENCE_MARGIN} (held), wholly outside it (not held). The interquartile "
+    "mean and the probability of improvement (rliable's formulas) are shown beside it.",
+    "**not comparable** overrides the data's verdict when our conditions differ from the paper's: other "
+    f"physics or track, another target, a budget below {BUDGET_SHARE:.0%} of the paper's, or a claim about "
+    "evolved controllers measured on fixed behaviours (BBR) only; the data's verdict is still shown as "
+    "\"our data: ...\". **not run**: the data is not here, with the reason.",
+)
 
 
 @dataclass(frozen=True)
 class Measurement:
     ours: str  # what we measured, in one sentence
     n: str  # runs behind it
-    ci: str  # the 95 % interval the verdict rests on
+    ci: str  # the interval or test the verdict rests on
     verdict: str
     detail: tuple[str, ...] = ()  # further lines for the finding's section
     figure: Path | None = None
+    data_verdict: str | None = None  # what the data say, where the verdict is "not comparable"
+    why_not_comparable: str | None = None
 
 
 @dataclass(frozen=True)
@@ -51,6 +85,23 @@ class Finding:
     reference: str  # the paper's own figures
     sources: tuple[str, ...]  # results folders it reads (under results/published/; SCALE says how made)
     measure: Callable[["Data", Path], Measurement]
+    differs: tuple[str, ...] = ()  # how our conditions differ from the paper's ("axis: ours vs theirs")
+    evolved_claim: bool = False  # the paper's claim is about evolved (trained) controllers
+    fixed_data_only: bool = False  # our data come from fixed behaviours (BBR) only
+
+    def differences(self) -> tuple[str, ...]:
+        controllers = ("controllers: the paper's claim is about evolved controllers, our data are fixed "
+                       "behaviours (BBR) only",) if self.evolved_claim and self.fixed_data_only else ()
+        return (*controllers, *self.differs)
+
+    def assess(self, data: "Data", figure: Path) -> Measurement:
+        """The measurement, with "not comparable" where our conditions differ from the paper's."""
+        m = self.measure(data, figure)
+        differences = self.differences()
+        if m.verdict == NOT_RUN or not differences:
+            return m
+        return Measurement(m.ours, m.n, m.ci, NOT_COMPARABLE, m.detail, m.figure, data_verdict=m.verdict,
+                           why_not_comparable="; ".join(differences))
 
 
 class Data:
@@ -72,25 +123,31 @@ class Data:
 # statistics
 
 
-def difference_ci(a, b, paired: bool = False) -> tuple[float, float, float]:
-    """mean(a) - mean(b) and its 95 % percentile-bootstrap interval (independent samples, or
-    paired ones resampled together)."""
+def mean_difference(a, b, paired: bool = False) -> tuple[float, float, float]:
+    """mean(a) - mean(b) and its 95 % t interval (Welch's for independent samples, the paired t
+    interval for paired ones). The interval is NaN where the samples cannot estimate a spread
+    (fewer than two runs, or every value equal)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     diff = float(a.mean() - b.mean())
-    if paired:
-        low, high = bootstrap_ci(a - b)
-        return diff, low, high
-    if len(a) < 2 or len(b) < 2 or (np.all(a == a[0]) and np.all(b == b[0])):
-        return diff, diff, diff
-    result = stats.bootstrap(
-        (a, b), lambda x, y, axis=-1: np.mean(x, axis=axis) - np.mean(y, axis=axis), confidence_level=0.95,
-        n_resamples=BOOTSTRAP_RESAMPLES, method="percentile", random_state=np.random.default_rng(BOOTSTRAP_SEED),
-    )
-    return diff, float(result.confidence_interval.low), float(result.confidence_interval.high)
+    spread = np.ptp(a - b) > 0 if paired else (np.ptp(a) > 0 or np.ptp(b) > 0)
+    if min(len(a), len(b)) < 2 or not spread:
+        return diff, float("nan"), float("nan")
+    test = stats.ttest_rel(a, b) if paired else stats.ttest_ind(a, b, equal_var=False)
+    interval = test.confidence_interval(0.95)
+    return diff, float(interval.low), float(interval.high)
+
+
+def mean_interval(values) -> tuple[float, float]:
+    """The 95 % t interval of a mean (NaN without spread)."""
+    values = np.asarray(values, float)
+    if len(values) < 2 or np.ptp(values) == 0:
+        return float("nan"), float("nan")
+    interval = stats.ttest_1samp(values, 0.0).confidence_interval(0.95)
+    return float(interval.low), float(interval.high)
 
 
 def directional_verdict(low: float, high: float) -> str:
-    """For a claim that the difference is positive."""
+    """For a claim that the difference is positive (NaN bounds: inconclusive)."""
     if low > 0:
         return HELD
     if high < 0:
@@ -106,6 +163,15 @@ def equivalence_verdict(low: float, high: float, margin: float = EQUIVALENCE_MAR
     return INCONCLUSIVE
 
 
+def p_value_verdict(p_for: float, p_against: float) -> str:
+    """From one-sided p-values for the claim and against it."""
+    if p_for < ALPHA:
+        return HELD
+    if p_against < ALPHA:
+        return NOT_HELD
+    return INCONCLUSIVE
+
+
 def best_evaluation(record: dict) -> float:
     """The best score of a run's evaluations (0 when it never offered a controller)."""
     return max((e[3] for e in record.get("evaluations") or ()), default=0.0)
@@ -116,13 +182,31 @@ def _fmt(value: float, digits: int = 2) -> str:
     return "0" + text[2:] if text.startswith("-0") and float(text) == 0 else text
 
 
+def _p(value: float) -> str:
+    return "< 0.001" if value < 0.001 else f"= {value:.3f}"
+
+
 def _interval(low: float, high: float, digits: int = 2) -> str:
+    if np.isnan(low) or np.isnan(high):
+        return "[no spread]"
     return f"[{_fmt(low, digits)}, {_fmt(high, digits)}]"
 
 
 def _mean_ci(values, digits: int = 2) -> str:
-    low, high = bootstrap_ci(np.asarray(values, float))
-    return f"{_fmt(float(np.mean(values)), digits)} {_interval(low, high, digits)}"
+    return f"{_fmt(float(np.mean(values)), digits)} {_interval(*mean_interval(values), digits)}"
+
+
+def _rate(successes: int, runs: int) -> str:
+    low, high = wilson_interval(successes, runs)
+    return f"{successes}/{runs} [{low:.2f}, {high:.2f}]"
+
+
+def _km_median(records) -> str:
+    median = km_median(kaplan_meier([r["cost"] for r in records], [r["solved"] for r in records]))
+    censored = sum(not r["solved"] for r in records)
+    if median is None:
+        return f"median not reached ({censored} of {len(records)} censored)"
+    return f"median {_fmt(median, 0)}" + (f" ({censored} of {len(records)} censored)" if censored else "")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -144,16 +228,19 @@ def save_figure(figure, path: Path) -> Path:
 
 
 def _strip_plot(groups: dict[str, list[float]], ylabel: str, title: str, path: Path, hline=None) -> Path:
-    """One column of dots per group with its mean and 95 % interval."""
+    """One column of dots per group with its mean and 95 % t interval (where there is spread)."""
     figure = _figure()
     axes = figure.add_subplot()
     for i, (name, values) in enumerate(groups.items()):
         values = np.asarray(values, float)
         jitter = np.linspace(-0.12, 0.12, len(values)) if len(values) > 1 else np.zeros(1)
         axes.plot(i + jitter, values, "o", color=f"C{i}", alpha=0.6)
-        low, high = bootstrap_ci(values)
-        axes.errorbar(i + 0.3, values.mean(), yerr=[[values.mean() - low], [high - values.mean()]], fmt="s",
-                      color="black", capsize=4)
+        low, high = mean_interval(values)
+        if np.isnan(low):
+            axes.plot(i + 0.3, values.mean(), "s", color="black")
+        else:
+            axes.errorbar(i + 0.3, values.mean(), yerr=[[values.mean() - low], [high - values.mean()]], fmt="s",
+                          color="black", capsize=4)
     if hline is not None:
         axes.axhline(hline, color="grey", linestyle="--", linewidth=1)
     axes.set_xticks(range(len(groups)), list(groups), fontsize="small")
@@ -170,63 +257,71 @@ def _not_run(missing: str) -> Measurement:
     return Measurement(ours=f"not run here: {missing}", n="0", ci="—", verdict=NOT_RUN)
 
 
+def _survival_plot(groups: dict[str, list[dict]], xlabel: str, title: str, path: Path) -> Path:
+    """The Kaplan-Meier curves of cost to success, one step line per method."""
+    figure = _figure()
+    axes = figure.add_subplot()
+    for i, (name, records) in enumerate(groups.items()):
+        curve = kaplan_meier([r["cost"] for r in records], [r["solved"] for r in records])
+        solved = sum(r["solved"] for r in records)
+        axes.step([0.0, *curve.costs], [1.0, *curve.unsolved], where="post", color=f"C{i}",
+                  label=f"{name} ({solved}/{len(records)} reached the target)")
+        censored = [r["cost"] for r in records if not r["solved"]]
+        axes.plot(censored, [curve.at(c) for c in censored], "|", color=f"C{i}", markersize=10)
+    axes.set_ylim(-0.03, 1.03)
+    axes.set_xlabel(f"{xlabel} (| : a run censored at the end of its budget)")
+    axes.set_ylabel("fraction of runs still unsolved")
+    axes.set_title(title, fontsize="medium")
+    axes.legend(fontsize="small")
+    return save_figure(figure, path)
+
+
 def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path, label: str,
                   spread: bool = False) -> Measurement:
     """Claim: ``better`` costs less than ``worse`` to reach the task's target. A run that never
-    reached it only bounds its cost from below, so its cost is a lower bound (marked)."""
+    reached it has a censored cost, so the claim is judged by the log-rank test of the two
+    Kaplan-Meier curves of cost to success; Fisher's exact test of the success counts beside."""
     a, b = data.grid(folder, better), data.grid(folder, worse)
     if not a or not b:
         return _not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
-    cost_a = [r["cost"] for r in a]
-    cost_b = [r["cost"] for r in b]
-    solved_a, solved_b = sum(r["solved"] for r in a), sum(r["solved"] for r in b)
-    diff, low, high = difference_ci(cost_b, cost_a)  # positive: `better` is cheaper
-    verdict = directional_verdict(low, high)
-    reasons = []
-    if verdict == HELD and solved_b < len(b) and solved_a < len(a):
-        verdict = INCONCLUSIVE
-        reasons.append("both methods have runs that never reached the target")
-    elif verdict == HELD and solved_a < len(a):
-        verdict = INCONCLUSIVE  # `better`'s unsolved costs are lower bounds: it may cost more
-        reasons.append(f"{len(a) - solved_a} of {len(a)} {better} runs never reached the target")
-    elif verdict == NOT_HELD and solved_b < len(b):
-        verdict = INCONCLUSIVE
-        reasons.append(f"{len(b) - solved_b} of {len(b)} {worse} runs never reached the target")
-    elif verdict == INCONCLUSIVE and solved_a + solved_b < len(a) + len(b):
-        reasons.append(f"{len(a) - solved_a + len(b) - solved_b} of {len(a) + len(b)} runs never reached the target")
-    success_note = None
-    same_budget = len({r["budget"] for r in a + b}) == 1
-    if verdict == INCONCLUSIVE and reasons and same_budget:
-        # censored costs cannot decide, but with one budget for all, how often each method got
-        # there at all can: the one that reaches the target more often within the same budget
-        # is the cheaper one to learn
-        rate, rate_low, rate_high = difference_ci([float(r["solved"]) for r in a], [float(r["solved"]) for r in b])
-        by_rate = directional_verdict(rate_low, rate_high)
-        success_note = (f"Within the same budget {better} reached the target in {solved_a}/{len(a)} runs and {worse} "
-                        f"in {solved_b}/{len(b)}: difference {_fmt(rate)} {_interval(rate_low, rate_high)}")
-        if by_rate != INCONCLUSIVE:
-            verdict, reasons = by_rate, []
-            success_note += "; the verdict rests on this (the costs of the runs that did not get there are only lower bounds)"
+    cost_a, cost_b = [r["cost"] for r in a], [r["cost"] for r in b]
+    flags_a, flags_b = [bool(r["solved"]) for r in a], [bool(r["solved"]) for r in b]
+    solved_a, solved_b = sum(flags_a), sum(flags_b)
+    more, less = compare_success(solved_a, len(a), solved_b, len(b))
+    logrank = compare_survival(cost_a, flags_a, cost_b, flags_b)
     task = a[0]["task"]
-    ours = (
-        f"{label} on `{task}`: {better} {_mean_ci(cost_a, 0)} ({solved_a}/{len(a)} reached the target), "
-        f"{worse} {_mean_ci(cost_b, 0)} ({solved_b}/{len(b)})"
-    )
+    budgets = sorted({r["budget"] for r in a + b})
     detail = [
-        f"Budget {a[0]['budget']:,} agent-steps per run; a run that did not reach the target is charged "
-        "what it cost in the whole budget (a lower bound of its true cost).",
+        f"Budget {', '.join(f'{x:,}' for x in budgets)} agent-steps per run; a run that did not reach the target "
+        "is censored: what it cost in the whole budget is a lower bound of its cost, never averaged as if solved.",
+        f"Reached the target (95 % Wilson): {better} {_rate(solved_a, len(a))}, {worse} {_rate(solved_b, len(b))}; "
+        f"Fisher's exact test, one-sided: {better} more often p {_p(more)}, less often p {_p(less)}.",
     ]
+    if logrank is None:
+        verdict = INCONCLUSIVE
+        if solved_a + solved_b == 0:
+            ci = "log-rank: no run of either reached the target"
+            detail.append("Why not decided: no run of either method reached the target, so neither cost is known "
+                          "(both are only bounded from below).")
+        else:
+            ci = "log-rank: no run reached the target while runs of both were at risk"
+            detail.append("Why not decided: every run of one method was censored below the costs at which the "
+                          "other's runs reached the target, so the curves cannot be compared.")
+    else:
+        cheaper, dearer = logrank
+        verdict = p_value_verdict(cheaper, dearer)
+        ci = f"log-rank, one-sided: {better} cheaper p {_p(cheaper)}, dearer p {_p(dearer)}"
     if spread:
-        sd_a, sd_b = (float(np.std(c, ddof=1)) if len(c) > 1 else 0.0 for c in (cost_a, cost_b))
-        detail.append(f"Spread (standard deviation over runs): {better} {_fmt(sd_a, 0)}, {worse} {_fmt(sd_b, 0)}; "
-                      "the verdict judges the mean only (too few runs to test a difference of spreads).")
-    if success_note:
-        detail.append(success_note + ".")
-    if reasons:
-        detail.append("Why not decided: " + "; ".join(reasons) + ".")
-    figure = _strip_plot({better: cost_a, worse: cost_b}, label, task, figure)
-    return Measurement(ours, f"{len(a)} + {len(b)}", f"{worse} − {better}: {_fmt(diff, 0)} {_interval(low, high, 0)}",
-                       verdict, tuple(detail), figure)
+        solved_costs = {name: [c for c, ok in zip(costs, flags) if ok]
+                        for name, costs, flags in ((better, cost_a, flags_a), (worse, cost_b, flags_b))}
+        detail.append("Spread of the solved runs' costs (standard deviation): " + ", ".join(
+            f"{name} {_fmt(float(np.std(c, ddof=1)), 0)}" if len(c) > 1 else f"{name} — ({len(c)} solved)"
+            for name, c in solved_costs.items()) + "; the verdict judges the cost to success only (too few runs "
+            "to test a difference of spreads).")
+    ours = (f"{label} to reach the target on `{task}` (Kaplan-Meier): {better} {_km_median(a)}, "
+            f"{worse} {_km_median(b)}")
+    figure = _survival_plot({better: a, worse: b}, label, task, figure)
+    return Measurement(ours, f"{len(a)} + {len(b)}", ci, verdict, tuple(detail), figure)
 
 
 def compare_scores(data: Data, folder: str, better: str, worse: str, figure: Path, label: str,
@@ -237,13 +332,18 @@ def compare_scores(data: Data, folder: str, better: str, worse: str, figure: Pat
     if not a or not b:
         return _not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
     score_a, score_b = [score(r) for r in a], [score(r) for r in b]
-    diff, low, high = difference_ci(score_a, score_b)
+    diff, low, high = mean_difference(score_a, score_b)
     verdict = equivalence_verdict(low, high) if equivalent else directional_verdict(low, high)
     ours = (f"{label} on `{a[0]['task']}`: {better} {_mean_ci(score_a)}, {worse} {_mean_ci(score_b)}")
-    detail = [f"Budget {a[0]['budget']:,} agent-steps per run; score = {label}."]
+    detail = [f"Budget {a[0]['budget']:,} agent-steps per run; score = {label}; intervals: 95 % t (Welch's for "
+              "the difference).",
+              f"Interquartile mean: {better} {_fmt(iqm(score_a))}, {worse} {_fmt(iqm(score_b))}; probability that "
+              f"a {better} run scores higher than a {worse} run: {_fmt(probability_of_improvement(score_a, score_b))}."]
     if equivalent:
         detail.append(f"\"Differ little\" is read as: the 95 % interval of the difference lies within "
                       f"±{EQUIVALENCE_MARGIN}.")
+    if np.isnan(low):
+        detail.append("Why not decided: every run scored the same, so no interval can be estimated.")
     figure = _strip_plot({better: score_a, worse: score_b}, label, a[0]["task"], figure,
                          hline=a[0].get("target"))
     return Measurement(ours, f"{len(a)} + {len(b)}", f"{better} − {worse}: {_fmt(diff)} {_interval(low, high)}",
@@ -274,18 +374,19 @@ def seed000_cars_per_race(data: Data, figure: Path) -> Measurement:
     finishers = {k: [r["race"]["finishers"] for r in rs] for k, rs in runs.items()}
     rho, p_value = stats.spearmanr([k for k, v in left.items() for _ in v], [x for v in left.values() for x in v])
     detail = [
-        "| cars per race | runs | a car finished (runs) | finishers (mean) | best car's distance left (m, median) "
-        "| best time (s, median) | best car's damage (median) | agent-steps to the first finish (median) |",
+        "| cars per race | runs | a car finished (runs, 95 % Wilson) | finishers (mean) | best car's distance left "
+        "(m, median) | best time (s, median) | best car's damage (median) | agent-steps to the first finish "
+        "(Kaplan-Meier median) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for k, rs in runs.items():
         times = [r["race"]["best_time_s"] for r in rs if r["race"]["best_time_s"] is not None]
-        to_finish = [r["agent_steps"] for r in rs if r["solved"]]
+        to_finish = km_median(kaplan_meier([r["agent_steps"] for r in rs], [r["solved"] for r in rs]))
         detail.append(
-            f"| {k} | {len(rs)} | {sum(r['solved'] for r in rs)} | {np.mean(finishers[k]):.1f} | "
+            f"| {k} | {len(rs)} | {_rate(sum(r['solved'] for r in rs), len(rs))} | {np.mean(finishers[k]):.1f} | "
             f"{np.median(left[k]):,.0f} | {f'{np.median(times):.1f}' if times else '—'} | "
             f"{np.median([r['race']['best_damage'] for r in rs]):,.0f} | "
-            f"{f'{np.median(to_finish):,.0f}' if to_finish else '—'} |"
+            f"{f'{to_finish:,.0f}' if to_finish is not None else 'not reached'} |"
         )
     detail.append(f"Budget {runs[1][0]['budget']:,} agent-steps per run (the task's default is 10,000,000). "
                   f"Spearman's rank correlation of cars per race with the best car's distance left: "
@@ -298,9 +399,10 @@ def seed000_cars_per_race(data: Data, figure: Path) -> Measurement:
         ours = (f"no car finished at any k within the budget; median distance left "
                 f"{', '.join(f'k={k}: {np.median(v):,.0f} m' for k, v in left.items())}")
     else:
-        diff, low, high = difference_ci(few, many)
-        verdict = directional_verdict(low, high)
-        ci = f"finishing rate k ≤ 4 − k ≥ 8: {_fmt(diff)} {_interval(low, high)}"
+        more, less = compare_success(int(sum(few)), len(few), int(sum(many)), len(many))
+        verdict = p_value_verdict(more, less)
+        ci = (f"finishing k ≤ 4 {_rate(int(sum(few)), len(few))}, k ≥ 8 {_rate(int(sum(many)), len(many))}; "
+              f"Fisher, one-sided: k ≤ 4 more often p {_p(more)}")
         ours = f"a car finished in {int(sum(few))}/{len(few)} runs with k ≤ 4 and {int(sum(many))}/{len(many)} with k ≥ 8"
     fig = _figure(9.0, 3.6)
     left_axes, right_axes = fig.subplots(1, 2)
@@ -328,11 +430,12 @@ def _capture_comparison(data: Data, figure: Path, better: tuple, worse: tuple, n
     a, b = rates(*better), rates(*worse)
     if not a or not b:
         return _not_run("no records in results/published/predator-prey-arena-v0/")
-    diff, low, high = difference_ci(a, b)
+    diff, low, high = mean_difference(a, b)
     verdict = directional_verdict(low, high)
     epochs = records[0]["epochs"]
     ours = f"BBR predator's capture rate vs the BBR prey: {names[0]} {_mean_ci(a)}, {names[1]} {_mean_ci(b)}"
-    detail = [f"{len(a)} runs of {epochs} epochs per condition (switched starts; the same starts in every condition)."]
+    detail = [f"{len(a)} runs of {epochs} epochs per condition (switched starts; the same starts in every condition); "
+              "intervals: 95 % t (Welch's for the difference)."]
     _strip_plot({names[0]: a, names[1]: b}, "capture rate", title, figure)
     return Measurement(ours, f"{len(a)} + {len(b)} runs of {epochs} epochs",
                        f"{names[0]} − {names[1]}: {_fmt(diff)} {_interval(low, high)}", verdict, tuple(detail), figure)
@@ -381,7 +484,7 @@ def seed004_depth_steadier(data: Data, figure: Path) -> Measurement:
         return _not_run("the co-evolution summaries lack depth 1 or depth 10")
     falls = {d: [_master_regressions(r["master_predator"]) + _master_regressions(r["master_prey"]) for r in rs]
              for d, rs in by_depth.items()}
-    diff, low, high = difference_ci(falls[1], falls[10])
+    diff, low, high = mean_difference(falls[1], falls[10])
     verdict = directional_verdict(low, high)
     detail = ["Steadiness = the mean fall of a champion's master fitness below its predecessor's, per "
               "generation, predator plus prey (0: master fitness never falls)."]
@@ -418,8 +521,8 @@ def seed002_bbr_vs_ga(data: Data, figure: Path) -> Measurement:
     if not bbr or not ga:
         return _not_run(f"no runs of {'bbr' if not bbr else 'ga-seed002'} in results/published/{folder}/")
     a, b = [float(r["solved"]) for r in bbr], [float(r["solved"]) for r in ga]
-    diff, low, high = difference_ci(a, b)
-    verdict = directional_verdict(low, high)
+    more, less = compare_success(int(sum(a)), len(a), int(sum(b)), len(b))
+    verdict = p_value_verdict(more, less)
     if verdict == HELD and min(a) < 1:
         verdict = INCONCLUSIVE  # the claim is that the BBR always completes both routes
     best = [best_evaluation(r) for r in ga]
@@ -430,8 +533,9 @@ def seed002_bbr_vs_ga(data: Data, figure: Path) -> Measurement:
               "80 genomes x 100 generations)."]
     _strip_plot({"bbr": [best_evaluation(r) for r in bbr], "ga-seed002": best}, "best evaluation score", folder,
                 figure, hline=1.0)
-    return Measurement(ours, f"{len(a)} + {len(b)}", f"success bbr − ga: {_fmt(diff)} {_interval(low, high)}",
-                       verdict, tuple(detail), figure)
+    return Measurement(ours, f"{len(a)} + {len(b)}",
+                       f"bbr {_rate(int(sum(a)), len(a))}, ga {_rate(int(sum(b)), len(b))}; Fisher, one-sided: "
+                       f"bbr more often p {_p(more)}", verdict, tuple(detail), figure)
 
 
 def seed001_mutation(data: Data, figure: Path) -> Measurement:
@@ -457,8 +561,8 @@ def generalisation(data: Data, figure: Path) -> Measurement:
     own = [score(r, "circuit") for r in trained["circuit"]]
     unseen = [score(r, "random-heldout") for r in trained["circuit"]]
     split = [score(r, "random-heldout") for r in trained["random"]]
-    diff, low, high = difference_ci(own, unseen, paired=True)
-    gain, gain_low, gain_high = difference_ci(split, unseen)
+    diff, low, high = mean_difference(own, unseen, paired=True)
+    gain, gain_low, gain_high = mean_difference(split, unseen)
     # held: circuit-trained drivers lose on unseen tracks AND drivers trained on many tracks do
     # better there; a driver that has not learned its own track cannot show either
     drop, helps = directional_verdict(low, high), directional_verdict(gain_low, gain_high)
@@ -571,48 +675,64 @@ SCALE: dict[str, tuple[str, str]] = {
     ),
 }
 
+# How our conditions differ from the papers' (physics, budget, target), per finding.
+SEED003_DIFFERS = (
+    "physics: a 1.2 t single-track car with a friction circle, not seed 003's kinematic car (issue 22)",
+    "target: one clean lap, not 100",
+    "budget: 1,000,000 agent-steps a run, where seed 003 ran each method until 100 clean laps",
+)
+HUNT_BUDGET = "budget: 120,000 agent-steps (300 training epochs), not seed 004's 500 generations of 100"
+SEED001_BUDGET = "budget: 300,000 agent-steps, about 50 of seed 001's 200 generations"
+
 FINDINGS: tuple[Finding, ...] = (
     Finding("seed003-ga-vs-ppo", "seed 003", "GA needs fewer crashed cars than PPO, with a larger spread",
             "GA 3005 cars (10 runs, 819-6559), PPO 3763 (2934-7054), on their track, 100 clean laps",
             ("race-clean-laps-v0",),
-            seed003_ga_vs_ppo),
+            seed003_ga_vs_ppo, differs=SEED003_DIFFERS, evolved_claim=True),
     Finding("seed003-cars-per-generation", "seed 003", "10 cars a generation beat 5",
             "GA 3005 cars with 10 cars a generation, 10,851 with 5", ("race-clean-laps-v0",),
-            seed003_cars_per_generation),
+            seed003_cars_per_generation, differs=SEED003_DIFFERS, evolved_claim=True),
     Finding("seed000-cars-per-race", "seed 000", "finishing collapses as cars per race rise from 1 to 16",
             "Table 4: with 1, 2, 4 cars per race the best car finished (8, 10, 4 solutions); with 8 and 16 "
             "none did (1.465 km and 1.612 km left)", ("race-cars-per-race-v0",),
-            seed000_cars_per_race),
+            seed000_cars_per_race, evolved_claim=True, differs=(
+                "physics: our `oval` has two 159 m-radius turns that need no braking and lets cars ride the wall "
+                "(finishers' damage 7,000-9,000, Table 4's 19-796), not the A-Speedway's four curves",
+                "budget: 1,000,000 agent-steps and a stop at the first finisher, not Table 4's final population "
+                "after 40 generations of 80 genomes",
+            )),
     Finding("seed004-obstacles-favour-prey", "seed 004", "the obstacle arena favours the prey",
             "Fig. 12: \"the environment is totally favourable for the prey\"", ("predator-prey-arena-v0",),
-            seed004_obstacles_favour_prey),
+            seed004_obstacles_favour_prey, evolved_claim=True, fixed_data_only=True),
     Finding("seed004-light-bbr", "seed 004", "ambient-light sensors help the predator (fixed behaviour)",
             "Fig. 11: \"the predator that used the ambient light sensor gathers more fitness\"",
             ("predator-prey-arena-v0",),
-            seed004_light_helps_predator_bbr),
+            seed004_light_helps_predator_bbr, evolved_claim=True, fixed_data_only=True),
     Finding("seed004-light-evolved", "seed 004", "ambient-light sensors help the predator (evolved)",
             "Fig. 11 (setup B vs A): \"the predator that used the ambient light sensor gathers more fitness\"",
             ("hunt-v0",),
-            seed004_light_helps_predator_ga),
+            seed004_light_helps_predator_ga, evolved_claim=True, differs=(HUNT_BUDGET,)),
     Finding("seed004-depth", "seed 004", "a depth-10 hall of fame is steadier than depth 1",
             "after Nolfi & Floreano (1998): fitness against more ancestral opponents \"provides more stable "
             "behaviors\"", ("coevolution-seed004",),
-            seed004_depth_steadier),
+            seed004_depth_steadier, evolved_claim=True, differs=(
+                "budget: population 10, 12 generations, 2 epochs a pairing (seed 004: 100, 500, 4)",)),
     Finding("seed004-modular", "seed 004", "the modular network does worse",
             "Figs 11 and 13 (setup C vs B, both with light sensors): \"the modular architecture didn't cope well\"",
             ("hunt-v0",),
-            seed004_modular_worse),
+            seed004_modular_worse, evolved_claim=True, differs=(HUNT_BUDGET,)),
     Finding("seed002-bbr-vs-ga", "seed 002", "BBR completes both routes, the GA is less reliable",
             "the BBR's \"work objectives were successfully achieved, with the preset endpoint reached within 5 "
             "minutes\"; the evolved robot, \"after initially failing to overcome an obstacle, ... becomes stuck "
-            "against it\" (Fig. 10)", ("rover-route-v0",), seed002_bbr_vs_ga),
+            "against it\" (Fig. 10)", ("rover-route-v0",), seed002_bbr_vs_ga, evolved_claim=True, differs=(
+                "budget: 300,000 agent-steps, about 2 of seed 002's 100 generations of 80 genomes",)),
     Finding("seed001-mutation", "seed 001", "controlled (PARTIAL) and uncontrolled (TOTAL) mutation differ little",
             "Fig. 4 (PNN with total and controlled mutation); §3 also says controlled mutation and/or "
             "pre-selected signs \"evolved better than others\"", ("phototaxis-v0",),
-            seed001_mutation),
+            seed001_mutation, evolved_claim=True, differs=(SEED001_BUDGET,)),
     Finding("seed001-presel", "seed 001", "pre-selected signs (PRESEL) help",
             "Fig. 3: TRNN_PRESEL_MUTPAR best, TRNN_RND_MUTPAR worst of the controllers studied", ("phototaxis-v0",),
-            seed001_presel),
+            seed001_presel, evolved_claim=True, differs=(SEED001_BUDGET,)),
     Finding("generalisation", "SPEC §1", "a driver that knows only one track does not generalise",
             "not measurable in the single-track papers", ("generalisation-v0",),
             generalisation),

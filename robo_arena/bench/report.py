@@ -1,8 +1,12 @@
-"""The Markdown report of a results directory: table, box plots, learning curves, and an
-export in marl-eval's JSON layout.
+"""The Markdown report of a results directory: table, survival curves, box plots, learning
+curves, and an export in marl-eval's JSON layout.
 
-``write_report(results_dir)`` writes ``report.md``, ``cost_boxplot_<task>.png`` (seed 003
-Figs 4.1-4.2 style: one box per method), ``curves_<task>.png`` (cost against agent-steps,
+``write_report(results_dir)`` writes ``report.md`` (per task and method: success rate with its
+Wilson interval, the censoring count, the Kaplan-Meier median cost or "not reached", and the
+restricted mean cost; :mod:`robo_arena.bench.stats` says how), ``survival_<task>.png`` (the
+fraction of runs still unsolved against the cost, one step line per method),
+``cost_boxplot_<task>.png`` (seed 003 Figs 4.1-4.2 style: one box per method, solved and
+censored runs marked apart), ``curves_<task>.png`` (cost against agent-steps,
 one line per run, beside the success measure: the best progress seen during training, or the
 scores of the evaluations for tasks judged by evaluation, with the target) and
 ``marl_eval.json``. Race tasks that record seed 000 Table 4's figures get a second table
@@ -21,8 +25,19 @@ from robo_arena.bench.grid import load_results
 from robo_arena.bench.stats import summarise
 
 COLUMNS = (
-    "method", "runs", "success rate", "mean cost", "median", "IQM", "95% CI (mean)",
-    "env steps", "agent-steps", "wall time (s)",
+    "method", "runs", "reached the target [95% Wilson]", "censored", "KM median cost", "RMST (horizon)",
+    "agent-steps (mean per run)", "env steps (mean per run)", "wall time (s, mean per run)",
+)
+
+
+HOW_TO_READ = (
+    "How to read the tables: *reached the target* is k/n runs with the 95 % Wilson interval of the "
+    "success rate; *censored* counts the runs that spent their budget without reaching it; *KM median "
+    "cost* is the Kaplan-Meier median of the cost to reach the target (\"not reached\" when more than "
+    "half the runs are censored first); *RMST* is the restricted mean cost, the area under the "
+    "Kaplan-Meier curve up to the horizon in brackets (the largest cost observed in the cell): the mean "
+    "cost when every run is solved, a lower bound of it otherwise. Agent-steps, env steps and wall time "
+    "are spent per run until it stopped.",
 )
 
 
@@ -40,10 +55,52 @@ def _boxplot(task: str, summaries, path: Path) -> None:
     figure = _figure()
     axes = figure.add_subplot()
     axes.boxplot([s.costs for s in summaries], tick_labels=[s.method for s in summaries])
-    axes.set_ylabel(f"learning cost ({summaries[0].runs} runs each)")
+    for i, s in enumerate(summaries, start=1):  # censored costs are lower bounds: marked apart
+        censored = [c for c, ok in zip(s.costs, s.solved_flags) if not ok]
+        if censored:
+            axes.plot([i] * len(censored), censored, "^", color="C3", alpha=0.6, markersize=5,
+                      label="did not reach the target (lower bound)" if not axes.get_legend_handles_labels()[0] else None)
+    if axes.get_legend_handles_labels()[0]:
+        axes.legend(fontsize="small")
+    axes.set_ylabel("learning cost")
     axes.set_title(task)
+    axes.tick_params(axis="x", labelsize="small", labelrotation=20)
     figure.tight_layout()
     figure.savefig(path, metadata={"Software": None})  # no version stamp: a rebuild writes the same bytes
+
+
+def survival_figure(task: str, summaries, path: Path) -> Path:
+    """The Kaplan-Meier curves of a task: fraction of runs still unsolved against the cost."""
+    figure = _figure()
+    axes = figure.add_subplot()
+    for i, s in enumerate(summaries):
+        costs = [0.0, *s.survival.costs]
+        unsolved = [1.0, *s.survival.unsolved]
+        axes.step(costs, unsolved, where="post", color=f"C{i}", label=f"{s.method} ({s.solved}/{s.runs} solved)")
+        censored = [c for c, ok in zip(s.costs, s.solved_flags) if not ok]
+        axes.plot(censored, [s.survival.at(c) for c in censored], "|", color=f"C{i}", markersize=10)
+    axes.set_ylim(-0.03, 1.03)
+    axes.set_xlabel("learning cost (| : a run censored at the end of its budget)")
+    axes.set_ylabel("fraction of runs still unsolved")
+    axes.set_title(task)
+    axes.legend(fontsize="small")
+    figure.tight_layout()
+    figure.savefig(path, metadata={"Software": None})  # no version stamp: a rebuild writes the same bytes
+    return path
+
+
+def format_cost(value: float) -> str:
+    return f"{value:,.0f}" if abs(value) >= 100 else f"{value:,.1f}"
+
+
+def km_median_text(s) -> str:
+    return format_cost(s.km_median) if s.km_median is not None else f"not reached ({s.censored} of {s.runs} censored)"
+
+
+def rmst_text(s) -> str:
+    if s.solved == 0:
+        return "— (no run solved)"
+    return f"{format_cost(s.rmst)} ({format_cost(s.horizon)})"
 
 
 def _curves(task: str, results: list[dict], path: Path) -> None:
@@ -134,28 +191,34 @@ def write_report(results_dir) -> Path:
     by_task = defaultdict(list)
     for summary in summaries:
         by_task[summary.task].append(summary)
-    lines = ["# robo_arena benchmark report", "", f"{len(results)} runs from `{results_dir}`.", ""]
+    lines = ["# robo_arena benchmark report", "", f"{len(results)} runs from `{results_dir}`.", "", *HOW_TO_READ, ""]
     for task, rows in by_task.items():
         task_results = [r for r in results if r["task"] == task]
         box = results_dir / f"cost_boxplot_{_slug(task)}.png"
         curves = results_dir / f"curves_{_slug(task)}.png"
+        survival = results_dir / f"survival_{_slug(task)}.png"
+        survival_figure(task, rows, survival)
         _boxplot(task, rows, box)
         _curves(task, task_results, curves)
         cost_name = task_results[0].get("cost_name", "cost")
-        lines += [f"## {task}", "", f"Learning cost: {cost_name} (until success, or the whole budget).", ""]
+        lines += [f"## {task}", "", f"Learning cost: {cost_name} until the run reached its target; a run that "
+                  "spent its budget first is censored (its cost then is a lower bound) and is never averaged "
+                  "as if solved.", ""]
         lines.append("| " + " | ".join(COLUMNS) + " |")
         lines.append("|" + "---|" * len(COLUMNS))
         for s in rows:
             lines.append(
-                f"| {s.method} | {s.runs} | {s.success_rate:.0%} | {s.mean:.1f} | {s.median:.1f} | {s.iqm:.1f} | "
-                f"[{s.ci_low:.1f}, {s.ci_high:.1f}] | {s.env_steps:,.0f} | {s.agent_steps:,.0f} | {s.wall_time:.1f} |"
+                f"| {s.method} | {s.runs} | {s.solved}/{s.runs} [{s.success_low:.2f}, {s.success_high:.2f}] | "
+                f"{s.censored} | {km_median_text(s)} | {rmst_text(s)} | {s.agent_steps:,.0f} | {s.env_steps:,.0f} | "
+                f"{s.wall_time:.1f} |"
             )
         lines.append("")
         lines += _race_table(task_results)
         bypassed = [f"{r['method']} seed {r['seed']}" for r in task_results if r.get("bypassed")]
         if bypassed:
             lines += [f"Stepped an environment behind the monitor (counted as unsolved): {', '.join(bypassed)}.", ""]
-        lines += [f"![cost per method]({box.name})", "", f"![cost and success measure during training]({curves.name})", ""]
+        lines += [f"![fraction of runs still unsolved against the cost]({survival.name})", "",
+                  f"![cost per method]({box.name})", "", f"![cost and success measure during training]({curves.name})", ""]
     (results_dir / "marl_eval.json").write_text(json.dumps(marl_eval_export(results), indent=1))
     report = results_dir / "report.md"
     report.write_text("\n".join(lines))

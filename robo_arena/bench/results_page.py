@@ -17,11 +17,33 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from robo_arena.bench.findings import FINDINGS, SCALE, Data, Finding, Measurement
+from robo_arena.bench.findings import DECISION_RULES, FINDINGS, SCALE, VERDICTS, Data, Finding, Measurement
 from robo_arena.bench.grid import load_results
 from robo_arena.bench.stats import summarise
 
 FIGURES = "results_figures"
+
+SUMMARIES = (
+    "A run's learning cost is what the monitor counted until the run reached its task's target. A run that "
+    "spent its budget first is *censored*: its count at the end of the budget is a lower bound of its cost, "
+    "so it is never averaged with solved runs as if it had succeeded. Per task and method the reports give:",
+    "",
+    "- the success rate k/n with its 95 % Wilson interval (`scipy.stats.binomtest(k, n).proportion_ci`);",
+    "- the censoring count (runs that did not reach the target);",
+    "- the Kaplan-Meier median cost, from the fraction of runs still unsolved after each cost "
+    "(`scipy.stats.ecdf` on `CensoredData`): the smallest cost at which at most half the runs are still "
+    "unsolved, or \"not reached\" when more than half are censored first;",
+    "- the restricted mean cost (RMST): the area under that curve from 0 to a horizon, here the largest cost "
+    "observed in the cell (the report states it): the plain mean when every run is solved, a lower bound of "
+    "the mean otherwise; a cell with no solved run shows none;",
+    "- a survival figure per task: the fraction of runs still unsolved against the cost, one step line per "
+    "method, with the censored runs marked.",
+    "",
+    "Methods are compared by the log-rank test of their Kaplan-Meier curves and Fisher's exact test of their "
+    "success counts; scores (not censored) by Welch's t interval, with the interquartile mean and the "
+    "probability of improvement of rliable (Agarwal et al., NeurIPS 2021) computed with scipy. No "
+    "percentile bootstrap is used: on 3 to 10 runs, or on 0/1 outcomes, it gives intervals of zero width.",
+)
 HEADLINE_START, HEADLINE_END = "<!-- headline:start -->", "<!-- headline:end -->"
 
 
@@ -35,9 +57,12 @@ def grid_folders(root) -> list[Path]:
 
 
 def headline_table(root) -> str:
-    """Every published grid: success rate and learning cost per (task, method)."""
+    """Every published grid: success rate (Wilson interval) and the Kaplan-Meier median learning
+    cost per (task, method); a cell where more than half the runs never reached the target shows
+    "not reached" with its censoring count, never a mean."""
     lines = [
-        "| task | method | runs | reached the target | mean learning cost [95% CI] | budget (agent-steps) |",
+        "| task | method | runs | reached the target [95% Wilson] | median learning cost (Kaplan-Meier) "
+        "| budget (agent-steps) |",
         "|---|---|---|---|---|---|",
     ]
     for folder in grid_folders(root):
@@ -47,9 +72,13 @@ def headline_table(root) -> str:
             budgets.setdefault((r["task"], r["method"]), set()).add(r["budget"])
         for s in summarise(results):
             budget = ", ".join(f"{b:,}" for b in sorted(budgets[(s.task, s.method)]))
+            median = (f"{s.km_median:,.0f} {cost_names[s.task]}" if s.km_median is not None
+                      else f"not reached ({s.censored} censored)")
+            if s.km_median is not None and s.censored:
+                median += f" ({s.censored} censored)"
             lines.append(
-                f"| `{s.task}` | {s.method} | {s.runs} | {s.success_rate:.0%} | "
-                f"{s.mean:,.0f} [{s.ci_low:,.0f}, {s.ci_high:,.0f}] {cost_names[s.task]} | {budget} |"
+                f"| `{s.task}` | {s.method} | {s.runs} | {s.solved}/{s.runs} "
+                f"[{s.success_low:.0%}, {s.success_high:.0%}] | {median} | {budget} |"
             )
     return "\n".join(lines)
 
@@ -59,13 +88,20 @@ def _summary_row(finding: Finding, m: Measurement) -> str:
         return text.replace("|", "\\|").replace("\n", " ")
 
     return (f"| {finding.paper} | [{cell(finding.claim)}](#{finding.id}) | {cell(m.ours)} | {cell(m.n)} | "
-            f"{cell(m.ci)} | **{m.verdict}** |")
+            f"{cell(m.ci)} | {verdict_text(m)} |")
+
+
+def verdict_text(m: Measurement) -> str:
+    """The verdict in bold; for "not comparable", what our data say beside it."""
+    return f"**{m.verdict}**" + (f" (our data: {m.data_verdict})" if m.data_verdict else "")
 
 
 def _section(finding: Finding, m: Measurement, page_dir: Path) -> list[str]:
     lines = [f"### {finding.paper}: {finding.claim} {{#{finding.id}}}", "",
              f"*Paper:* {finding.reference}.", "", f"*Ours:* {m.ours}.", "",
-             f"*n:* {m.n}; *95% CI:* {m.ci}; *verdict:* **{m.verdict}**.", ""]
+             f"*n:* {m.n}; *interval or test:* {m.ci}; *verdict:* {verdict_text(m)}.", ""]
+    if m.why_not_comparable:
+        lines += [f"*Why not comparable:* {m.why_not_comparable}.", ""]
     for line, following in zip(m.detail, (*m.detail[1:], "")):
         lines.append(line)
         if not (line.startswith("|") and following.startswith("|")):  # a table's rows stay together
@@ -82,8 +118,8 @@ def render_results_page(root, page: Path) -> str:
     page = Path(page)
     figure_dir = page.parent / FIGURES
     data = Data(root)
-    measured = [(finding, finding.measure(data, figure_dir / f"{finding.id}.png")) for finding in FINDINGS]
-    counts = {v: sum(m.verdict == v for _, m in measured) for v in ("held", "not held", "inconclusive", "not run")}
+    measured = [(finding, finding.assess(data, figure_dir / f"{finding.id}.png")) for finding in FINDINGS]
+    counts = {v: sum(m.verdict == v for _, m in measured) for v in VERDICTS}
     lines = [
         "# Results",
         "",
@@ -95,24 +131,31 @@ def render_results_page(root, page: Path) -> str:
         "Every number on this page is computed from the JSON lines committed under `results/published/`; "
         "`robo-arena report results/` rebuilds this page byte for byte.",
         "",
-        "Verdicts: **held** — the 95 % bootstrap interval of the difference lies on the claimed side of 0 "
-        "(for \"differ little\": within ±0.2); **not held** — on the other side; **inconclusive** — it "
-        "straddles 0, or the runs cannot decide (a run that never reached its target only bounds its "
-        "cost from below); **not run** — the data is not here, with the reason.",
+        "## Decision rules {#rules}",
+        "",
+        "Fixed before the numbers below (`robo_arena/bench/findings.py`); every test is one-sided at the level "
+        "stated, so a verdict in either direction has a 5 % two-sided error rate.",
+        "",
+        *(f"- {rule}" for rule in DECISION_RULES),
+        "",
+        "## How the numbers are summarised {#summaries}",
+        "",
+        *SUMMARIES,
         "",
         "Tally: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f" of {len(measured)} findings.",
         "",
         "## Findings",
         "",
-        "| paper | finding | our measurement | n | 95% CI | verdict |",
+        "| paper | finding | our measurement | n | interval or test | verdict |",
         "|---|---|---|---|---|---|",
         *(_summary_row(f, m) for f, m in measured),
         "",
         "## Published grids",
         "",
-        "Learning cost as the harness counts it (until success, or over the whole budget for a run that "
-        "did not succeed). Each grid's own report, with box plots and learning curves, is "
-        "`results/published/<task>/report.md`.",
+        "Per task and method: the runs that reached the target (k/n, 95 % Wilson interval) and the Kaplan-Meier "
+        "median learning cost as the harness counts it (\"not reached\" when more than half the runs spent "
+        "their budget first; the censored runs are counted). Each grid's own report, with the restricted mean "
+        "cost, survival curves, box plots and learning curves, is `results/published/<task>/report.md`.",
         "",
         headline_table(root),
         "",

@@ -13,6 +13,7 @@ from robo_arena.bench.stats import (
     iqm,
     kaplan_meier,
     km_median,
+    pairwise_tests,
     probability_of_improvement,
     restricted_mean,
     summarise,
@@ -126,3 +127,16 @@ def test_survival_figure_is_written_and_shown(tmp_path):
     image = folder / "survival_toy-v0.png"
     assert image.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and image.stat().st_size > 5000
     assert "(survival_toy-v0.png)" in report
+
+
+def test_pairwise_tests_skip_pairs_without_any_solved_run(tmp_path):
+    folder = tmp_path / "published" / "toy-v0"
+    _grid(folder, "solver", [5, 6, 7, 8, 9], [True] * 5)
+    _grid(folder, "stuck", [50] * 5, [False] * 5)
+    _grid(folder, "stuck-too", [40] * 5, [False] * 5)
+    pairs = pairwise_tests(summarise(load_results(folder)))
+    assert [(a, b) for a, b, _, _ in pairs] == [("solver", "stuck"), ("solver", "stuck-too")]
+    # 5/5 against 0/5: the observed table has hypergeometric probability 1 / C(10, 5); two-sided doubles it
+    assert pairs[0][2] == pytest.approx(2 / math.comb(10, 5))
+    assert pairs[0][3] < 0.01
+    assert "| solver vs stuck |" in write_report(folder).read_text()

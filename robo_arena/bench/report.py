@@ -22,7 +22,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from robo_arena.bench.grid import load_results
-from robo_arena.bench.stats import summarise
+from robo_arena.bench.stats import pairwise_tests, summarise
 
 COLUMNS = (
     "method", "runs", "reached the target [95% Wilson]", "censored", "KM median cost", "RMST (horizon)",
@@ -137,6 +137,22 @@ def _curves(task: str, results: list[dict], path: Path) -> None:
     figure.savefig(path, metadata={"Software": None})  # no version stamp: a rebuild writes the same bytes
 
 
+def _pairwise_table(summaries) -> list[str]:
+    """Two-sided tests between the methods of a task (pairs where some run was solved)."""
+    pairs = pairwise_tests(summaries)
+    if not pairs:
+        return []
+
+    def p(value):
+        return "—" if value is None else "< 0.001" if value < 0.001 else f"{value:.3f}"
+
+    lines = ["Between methods (two-sided; Fisher's exact test of the success counts, log-rank test of the "
+             "Kaplan-Meier curves of cost to success; — : no run reached the target while both were at risk):", "",
+             "| methods | Fisher p | log-rank p |", "|---|---|---|"]
+    lines += [f"| {a} vs {b} | {p(fisher)} | {p(logrank)} |" for a, b, fisher, logrank in pairs]
+    return lines + [""]
+
+
 def _race_table(task_results: list[dict]) -> list[str]:
     """Seed 000 Table 4's columns, per method: mean over runs of the finishers, and the median of
     the best car's time, distance left and damage."""
@@ -213,6 +229,7 @@ def write_report(results_dir) -> Path:
                 f"{s.wall_time:.1f} |"
             )
         lines.append("")
+        lines += _pairwise_table(rows)
         lines += _race_table(task_results)
         bypassed = [f"{r['method']} seed {r['seed']}" for r in task_results if r.get("bypassed")]
         if bypassed:

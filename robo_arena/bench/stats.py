@@ -124,6 +124,25 @@ def compare_survival(costs_a, solved_a, costs_b, solved_b) -> tuple[float, float
     return float(cheaper), float(dearer)
 
 
+def pairwise_tests(summaries) -> list[tuple[str, str, float, float | None]]:
+    """Two-sided tests between every pair of methods of one task where at least one run was
+    solved: (method A, method B, Fisher's exact p of the success counts, log-rank p of the
+    Kaplan-Meier curves or None where the log-rank test has no information)."""
+    rows = []
+    for i, a in enumerate(summaries):
+        for b in summaries[i + 1:]:
+            if a.solved + b.solved == 0:
+                continue
+            fisher = stats.fisher_exact([[a.solved, a.censored], [b.solved, b.censored]]).pvalue
+            logrank = None
+            with np.errstate(invalid="ignore", divide="ignore"):
+                p = stats.logrank(censored_data(a.costs, a.solved_flags), censored_data(b.costs, b.solved_flags)).pvalue
+            if not np.isnan(p):
+                logrank = float(p)
+            rows.append((a.method, b.method, float(fisher), logrank))
+    return rows
+
+
 def iqm(values) -> float:
     """Interquartile mean (rliable's IQM): the mean of the middle 50 %."""
     return float(stats.trim_mean(np.asarray(values, float), 0.25))

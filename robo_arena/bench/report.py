@@ -55,11 +55,12 @@ def _boxplot(task: str, summaries, path: Path) -> None:
     figure = _figure()
     axes = figure.add_subplot()
     axes.boxplot([s.costs for s in summaries], tick_labels=[s.method for s in summaries])
+    label = "did not reach the target (lower bound)"
     for i, s in enumerate(summaries, start=1):  # censored costs are lower bounds: marked apart
         censored = [c for c, ok in zip(s.costs, s.solved_flags) if not ok]
         if censored:
-            axes.plot([i] * len(censored), censored, "^", color="C3", alpha=0.6, markersize=5,
-                      label="did not reach the target (lower bound)" if not axes.get_legend_handles_labels()[0] else None)
+            axes.plot([i] * len(censored), censored, "^", color="C3", alpha=0.6, markersize=5, label=label)
+            label = None
     if axes.get_legend_handles_labels()[0]:
         axes.legend(fontsize="small")
     axes.set_ylabel("learning cost")
@@ -235,7 +236,8 @@ def write_report(results_dir) -> Path:
         if bypassed:
             lines += [f"Stepped an environment behind the monitor (counted as unsolved): {', '.join(bypassed)}.", ""]
         lines += [f"![fraction of runs still unsolved against the cost]({survival.name})", "",
-                  f"![cost per method]({box.name})", "", f"![cost and success measure during training]({curves.name})", ""]
+                  f"![cost per method]({box.name})", "",
+                  f"![cost and success measure during training]({curves.name})", ""]
     (results_dir / "marl_eval.json").write_text(json.dumps(marl_eval_export(results), indent=1))
     report = results_dir / "report.md"
     report.write_text("\n".join(lines))

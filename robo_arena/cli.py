@@ -142,13 +142,16 @@ def _at_least(value: int, low: int, option: str) -> None:
 
 
 def bench(args) -> int:
-    from robo_arena.bench.grid import RunSpec, run_grid
+    from robo_arena.bench.grid import RunSpec, check_results_dir, run_grid
     from robo_arena.bench.report import write_report
+    from robo_arena.bench.store import RunStore
 
     _at_least(args.seeds, 1, "--seeds")
     _at_least(args.first_seed, 0, "--first-seed")
     if args.workers is not None:
         _at_least(args.workers, 1, "--workers")
+    if args.scheduler is not None and args.executor != "dask":
+        raise ValueError(f"--scheduler {args.scheduler} needs --executor dask, not --executor {args.executor}")
 
     specs = [
         RunSpec(task, method, seed, budget=args.budget, target=args.target)
@@ -156,9 +159,17 @@ def bench(args) -> int:
         for method in args.methods
         for seed in range(args.first_seed, args.first_seed + args.seeds)
     ]
+    for spec in specs:  # every argument, then every output path, before any run starts
+        spec.check()
+    check_results_dir(args.out)
     started = time.perf_counter()
-    results = run_grid(specs, args.out, executor=args.executor, n_workers=args.workers)
-    report = write_report(args.out)
+    results = run_grid(specs, args.out, executor=args.executor, n_workers=args.workers, scheduler=args.scheduler)
+    store = RunStore(args.out)
+    try:
+        with store.exclusive():  # one grid at a time writes the report, from every record there
+            report = write_report(args.out)
+    finally:
+        store.close()
     print(f"{len(results)} runs in {args.out} ({time.perf_counter() - started:.0f} s); report: {report}")
     print(report.read_text())
     return 0
@@ -232,6 +243,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="a smaller success target for quick runs (the task id records it)")
     benching.add_argument("--executor", choices=("serial", "process", "dask"), default="serial")
     benching.add_argument("--workers", type=int, default=None, help="workers for process/dask")
+    benching.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                          help="with --executor dask: an existing Dask scheduler, e.g. tls://host:8786 "
+                               "(TLS from Dask's configuration; see docs/distributed.md)")
     benching.add_argument("--out", default="results", help="results directory (re-running skips finished runs)")
     benching.set_defaults(func=bench)
 

@@ -28,6 +28,10 @@ class PPOMethod:
 
     name = "ppo"
 
+    def settings(self) -> dict:
+        """What decides a run besides the task and seed (the run store's key hashes it)."""
+        return {"ppo_defaults": PPO_DEFAULTS}
+
     def train(self, task, monitor, seed: int):
         from stable_baselines3.common.callbacks import BaseCallback
 
@@ -62,6 +66,10 @@ class PPOBatchedMethod:
     PPO's hyper-parameters are ``PPO_DEFAULTS["race_v0"]``'s but ``n_envs`` and ``n_steps``."""
 
     name = "ppo-batched"
+
+    def settings(self) -> dict:
+        """What decides a run besides the task and seed (the run store's key hashes it)."""
+        return {"ppo_defaults": PPO_DEFAULTS["race_v0"], "layout": BATCHED_RACE}
 
     def train(self, task, monitor, seed: int):
         from baselines.ppo.race_vec_env import RaceVecEnv

@@ -1,31 +1,50 @@
-"""Benchmark grids: methods x tasks x seeds, each finished run one JSON line.
+"""Benchmark grids: methods x tasks x seeds, each finished run one record in a run store.
 
-``run_grid`` runs every (task, method, seed) not yet in ``results_dir/results.jsonl`` and
-appends each finished run as one line (flushed and fsynced), so an interrupted grid loses
-nothing that had finished and a re-run skips it. Runs are independent units of work, so the
-grid runs them serially, in a local process pool or on a Dask cluster through one
-``concurrent.futures``-style ``map``; each run is seeded only by its own seed, so the results
-do not depend on the executor (wall times aside).
+``run_grid`` runs every cell of a grid that its results directory's run store
+(:mod:`robo_arena.bench.store`) has not finished: each cell is claimed before it starts, so
+concurrent grids on one directory share the work, and each finished run is appended to
+``results.jsonl`` (flushed and fsynced), so an interrupted grid loses nothing that had finished.
+A cell is known by the hash of everything that decides its result (task and its settings,
+budget, method and all its settings, seed, package version): a changed budget or method
+setting is a new run; a cell named twice runs once.
+
+Runs are independent units of work, run serially, in a local process pool or on a Dask
+cluster (:mod:`robo_arena.bench.executors`); each is seeded only by its own seed, so the
+results do not depend on the executor (wall times aside). A run lost with its pool worker
+(killed, out of memory) is resubmitted once, alone in a fresh pool; lost again, it is recorded
+as failed with the reason, and the grid goes on.
 """
 
 from __future__ import annotations
 
-import json
+import concurrent.futures
+import functools
+import logging
 import os
 import platform
+import tempfile
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections import deque
+from concurrent.futures import Executor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from robo_arena.bench.executors import KINDS, make_executor, n_workers_of
 from robo_arena.bench.methods import check_method, make_method
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
+from robo_arena.bench.provenance import provenance, run_settings
+from robo_arena.bench.store import RESULTS_FILE, RunStore, append_result, load_results, run_key  # noqa: F401
 from robo_arena.bench.tasks import check_budget, get_task
+from robo_arena.errors import UserError
 
-RESULTS_FILE = "results.jsonl"
-EXECUTORS = ("serial", "process", "dask")
+EXECUTORS = KINDS
+REPORT_FILES = ("report.md", "marl_eval.json")
+WAIT_POLL_S = 0.5  # how often a grid looks whether runs claimed by other processes are done
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -46,8 +65,16 @@ class RunSpec:
         overrides = {} if self.target is None else {"target": self.target}
         return get_task(self.task, **overrides)
 
-    def key(self) -> tuple:
-        return (self.task_id, self.method, self.seed)
+    def settings(self, method=None) -> dict:
+        """Everything that decides this run's result (:func:`~robo_arena.bench.provenance.run_settings`)."""
+        task = self.make_task()
+        budget = task.budget if self.budget is None else check_budget(self.budget)
+        return run_settings(task, budget, self.method, make_method(self.method) if method is None else method,
+                            self.seed)
+
+    def key(self) -> str:
+        """The run store's key: the hash of :meth:`settings`."""
+        return run_key(self.settings())
 
     def check(self) -> None:
         """ValueError naming what is wrong (task, method, seed, budget, target), before any run starts."""
@@ -64,6 +91,7 @@ def run_one(spec: RunSpec) -> dict:
     spec.check()
     task = spec.make_task()
     method = make_method(spec.method)
+    settings = spec.settings(method)
     monitor = LearningCostMonitor(task, budget=spec.budget)
     np.random.seed(spec.seed)  # for any library that still reads the global generator
     started = time.perf_counter()
@@ -96,93 +124,170 @@ def run_one(spec: RunSpec) -> dict:
         "bypassed": record["bypassed"],
         **({"race": record["race"]} if record["race"] is not None else {}),
         "python": platform.python_version(),
+        "key": run_key(settings),
+        "run": settings,
+        "provenance": provenance(),
     }
 
 
-def load_results(results_dir: str | os.PathLike) -> list[dict]:
-    """Every finished run in a results directory (a torn last line is ignored)."""
-    path = Path(results_dir) / RESULTS_FILE
+def _writable_dir(folder: Path, what: str) -> None:
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise UserError(f"{what}: cannot write in {str(folder)!r} ({error.strerror or error})") from None
+
+
+def check_results_dir(results_dir: str | os.PathLike, files=(RESULTS_FILE, *REPORT_FILES), option: str = "--out") -> None:
+    """UserError unless ``results_dir`` is (or can be made) a writable directory whose result
+    and report files can be written; creates nothing."""
+    path = Path(results_dir)
+    what = f"{option} {str(path)!r}"
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{what} is a file; allowed: a results directory (existing or new)")
     if not path.exists():
-        return []
-    results = []
-    for line in path.read_text().splitlines():
-        try:
-            results.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue  # a line cut short by a kill; that run is simply redone
-    return results
+        ancestor = path.parent
+        while not ancestor.exists():
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            raise UserError(f"{what}: {str(ancestor)!r} is a file, so the results directory cannot be made")
+        _writable_dir(ancestor, what)
+        return
+    _writable_dir(path, what)
+    for name in files:
+        file = path / name
+        if file.exists() and (file.is_dir() or not os.access(file, os.W_OK)):
+            raise UserError(f"{what}: {name} there is {'a directory' if file.is_dir() else 'not writable'}")
 
 
-def append_result(path: Path, result: dict) -> None:
-    """Append ``result`` as one JSON line, flushed and fsynced. A last line torn by a kill is
-    closed first, so the new record starts a line of its own (the torn line stays, and
-    :func:`load_results` skips it)."""
-    with open(path, "a+b") as handle:  # appends go to the end whatever the read position
-        if handle.tell():
-            handle.seek(-1, os.SEEK_END)
-            if handle.read(1) != b"\n":
-                handle.write(b"\n")
-        handle.write((json.dumps(result, sort_keys=True) + "\n").encode("utf-8"))
-        handle.flush()
-        os.fsync(handle.fileno())
+def _unique(specs: list[RunSpec]) -> dict[str, RunSpec]:
+    """Key -> spec, each run once, in the order first named."""
+    cells: dict[str, RunSpec] = {}
+    for spec in specs:
+        cells.setdefault(spec.key(), spec)
+    return cells
 
 
-class _SerialExecutor:
-    def completed(self, fn, items):
-        return map(fn, items)
+class _Scheduler:
+    """Claims runs one at a time as workers free up, records them, replaces a broken pool."""
 
-    def shutdown(self, wait=True):
-        pass
+    def __init__(self, store: RunStore, cells: dict[str, RunSpec], make_pool, pool, bar):
+        self.store, self.cells, self.make_pool, self.pool, self.bar = store, cells, make_pool, pool, bar
+        self.queue = deque(cells)
+        self.suspects: deque[str] = deque()  # lost with a dead worker once: rerun alone
+        self.elsewhere: set[str] = set()  # claimed by another live process
+        self.in_flight: dict = {}  # future -> key
+        self.lost = {}  # key -> times lost with a worker
+
+    def _submit(self, key: str) -> None:
+        self.in_flight[self.pool.submit(run_one, self.cells[key])] = key
+
+    def _fill(self) -> None:
+        if self.suspects and not self.in_flight and not self.queue:
+            key = self.suspects.popleft()
+            self._submit(key)  # alone: if it dies again, it is the one that kills its worker
+            return
+        if self.in_flight and self.in_flight_suspect():
+            return
+        while self.queue and len(self.in_flight) < n_workers_of(self.pool):
+            key = self.queue.popleft()
+            state = self.store.claim(key)
+            if state == "claimed":
+                self._submit(key)
+            elif state == "busy":
+                self.elsewhere.add(key)
+
+    def in_flight_suspect(self) -> bool:
+        return any(key in self.lost for key in self.in_flight.values())
+
+    def _recheck_elsewhere(self) -> None:
+        for key in list(self.elsewhere):
+            status = self.store.status(key)
+            if status in ("done", "failed"):
+                self.elsewhere.discard(key)
+            elif self.store.claim(key) == "claimed":  # its process died: take it over
+                self.elsewhere.discard(key)
+                self.queue.append(key)
+                log.info("run %s: its claiming process is gone; taken over", key[:12])
+            # else still running elsewhere (or claimed again, "busy")
+
+    def run(self) -> None:
+        while self.queue or self.suspects or self.in_flight or self.elsewhere:
+            self._fill()
+            if not self.in_flight:
+                if self.queue or self.suspects:
+                    continue
+                time.sleep(WAIT_POLL_S)
+                self._recheck_elsewhere()
+                continue
+            done = _first_completed(list(self.in_flight))
+            broken = False
+            for future in done:
+                key = self.in_flight.pop(future)
+                try:
+                    result = future.result()
+                except BrokenProcessPool as error:
+                    broken = True
+                    self._lost(key, f"its worker process died ({type(error).__name__}: {error})")
+                    continue
+                except Exception as error:  # noqa: BLE001 - a Dask worker that died every retry
+                    if type(error).__name__ != "KilledWorker":
+                        raise
+                    self._fail(key, f"its Dask worker died on every retry ({error})")
+                    continue
+                self.store.record(key, result)
+                self._progress(result)
+            if broken:
+                self._replace_pool()
+            if self.elsewhere and not self.queue:
+                self._recheck_elsewhere()
+
+    def _lost(self, key: str, reason: str) -> None:
+        self.lost[key] = self.lost.get(key, 0) + 1
+        if self.lost[key] >= 2:
+            self._fail(key, reason)
+        else:
+            log.warning("run %s (%s): %s; resubmitted once", key[:12], _label(self.cells[key]), reason)
+            self.suspects.append(key)
+
+    def _fail(self, key: str, reason: str) -> None:
+        log.error("run %s (%s) failed: %s", key[:12], _label(self.cells[key]), reason)
+        self.store.fail(key, reason)
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def _replace_pool(self) -> None:
+        """All runs still in the broken pool are lost with it; a fresh pool takes over."""
+        for future, key in list(self.in_flight.items()):
+            error = future.exception()  # waits: a broken pool fails every future it holds
+            if error is None:
+                self.store.record(key, future.result())
+                self._progress(future.result())
+            elif isinstance(error, BrokenProcessPool):
+                self._lost(key, f"its worker process died ({type(error).__name__}: {error})")
+            else:
+                raise error
+        self.in_flight.clear()
+        self.pool.shutdown(wait=True)
+        self.pool = self.make_pool()
+
+    def _progress(self, result: dict) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"{result['method']} seed {result['seed']}: cost {result['cost']}")
+            self.bar.update(1)
 
 
-def make_executor(kind: str, n_workers: int | None = None):
-    """``serial``, ``process`` (a local pool) or ``dask`` (a LocalCluster on 127.0.0.1)."""
-    if kind == "serial":
-        return _SerialExecutor()
-    if kind == "process":
-        return ProcessPoolExecutor(max_workers=n_workers)
-    if kind == "dask":
-        try:
-            from distributed import Client, LocalCluster
-        except ImportError as error:
-            raise ImportError('the dask executor needs: pip install "robo-arena[distributed]"') from error
-        cluster = LocalCluster(
-            host="127.0.0.1", n_workers=n_workers or 2, threads_per_worker=1, processes=True, dashboard_address=None
-        )
-        return _DaskExecutor(Client(cluster))
-    raise ValueError(f"executor={kind!r}; allowed: {', '.join(EXECUTORS)}")
+def _first_completed(futures: list) -> set:
+    """The finished ones of ``futures`` (concurrent or Dask futures), once one has finished."""
+    if all(isinstance(future, concurrent.futures.Future) for future in futures):
+        return concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED).done
+    from distributed import wait
+
+    return set(wait(futures, return_when="FIRST_COMPLETED").done)
 
 
-class _DaskExecutor:
-    """A ``distributed.Client`` behind the small interface the grid uses."""
-
-    def __init__(self, client):
-        self.client = client
-
-    def completed(self, fn, items):
-        from distributed import as_completed
-
-        for future in as_completed(self.client.map(fn, list(items), pure=False)):
-            yield future.result()
-
-    def shutdown(self, wait=True):
-        cluster = self.client.cluster
-        self.client.close()
-        if cluster is not None:
-            cluster.close()
-
-
-def _completed(pool, fn, items):
-    """Results as each run finishes (so a kill loses only the runs still going)."""
-    if hasattr(pool, "completed"):
-        yield from pool.completed(fn, items)
-    elif hasattr(pool, "submit"):
-        from concurrent.futures import as_completed
-
-        for future in as_completed([pool.submit(fn, item) for item in items]):
-            yield future.result()
-    else:
-        yield from pool.map(fn, items)
+def _label(spec: RunSpec) -> str:
+    return f"{spec.task}, {spec.method}, seed {spec.seed}"
 
 
 def run_grid(
@@ -191,32 +296,51 @@ def run_grid(
     executor: str | Executor = "serial",
     n_workers: int | None = None,
     progress: bool = True,
+    scheduler: str | None = None,
 ) -> list[dict]:
-    """Run the cells of ``specs`` that are not finished yet; return all results of the grid."""
+    """Run the cells of ``specs`` that are not finished yet; return the grid's records.
+
+    ``executor``: "serial", "process", "dask" or an executor of your own; ``scheduler``: the
+    address of an existing Dask scheduler (with ``executor="dask"``). Waits for the cells that
+    concurrent grids on ``results_dir`` are running, so that on return every cell is finished
+    (or recorded failed, logged as an error).
+    """
     for spec in specs:  # bad input fails here, not in a worker after other runs have started
         spec.check()
+    check_results_dir(results_dir)
+    cells = _unique(specs)
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
-    path = results_dir / RESULTS_FILE
-    finished = {(r["task"], r["method"], r["seed"]) for r in load_results(results_dir)}
-    todo = [spec for spec in specs if spec.key() not in finished]
+    store = RunStore(results_dir)
     owned = isinstance(executor, str)
-    pool = make_executor(executor, n_workers) if owned else executor
-    bar = None
-    if progress and todo:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(todo), desc="grid", unit="run")
+    pool = None
     try:
-        for result in _completed(pool, run_one, todo):
-            append_result(path, result)
-            if bar is not None:
-                bar.set_postfix_str(f"{result['method']} seed {result['seed']}: cost {result['cost']}")
-                bar.update(1)
+        store.sync()
+        todo = {key: spec for key, spec in cells.items() if store.status(key) != "done"}
+        bar = None
+        if todo:
+            if owned:
+                make_pool = functools.partial(make_executor, executor, n_workers, scheduler=scheduler)
+            else:  # a broken pool of the caller's is replaced by one of ours of its size
+                make_pool = functools.partial(concurrent.futures.ProcessPoolExecutor, n_workers_of(executor))
+            pool = make_pool() if owned else executor
+            if progress:
+                from tqdm.auto import tqdm
+
+                bar = tqdm(total=len(todo), desc="grid", unit="run")
+            run = _Scheduler(store, todo, make_pool, pool, bar)
+            try:
+                run.run()
+            finally:
+                pool = run.pool
+                store.release(todo)  # the claims of runs this process did not finish
+                if bar is not None:
+                    bar.close()
+        failed = store.failures(cells)
+        for key, reason in failed.items():
+            log.error("run %s (%s) failed: %s", key[:12], _label(cells[key]), reason)
+        return store.records(cells)
     finally:
-        if bar is not None:
-            bar.close()
-        if owned:
+        if pool is not None and (owned or pool is not executor):
             pool.shutdown()
-    wanted = {spec.key() for spec in specs}
-    return [r for r in load_results(results_dir) if (r["task"], r["method"], r["seed"]) in wanted]
+        store.close()

@@ -125,11 +125,22 @@ def marl_eval_export(results: list[dict]) -> dict:
     return tree
 
 
+def _budgets_apart(results: list[dict]) -> list[dict]:
+    """Runs of one task on different budgets are not pooled: such a task's rows are reported
+    per budget, as ``task, budget N`` (a task run on one budget keeps its id)."""
+    budgets = defaultdict(set)
+    for result in results:
+        budgets[result["task"]].add(result.get("budget"))
+    return [{**r, "task": f"{r['task']}, budget {r['budget']:,}"} if len(budgets[r["task"]]) > 1 else r
+            for r in results]
+
+
 def write_report(results_dir) -> Path:
     results_dir = Path(results_dir)
     results = load_results(results_dir)
     if not results:
         raise ValueError(f"no results in {results_dir} (expected {results_dir / 'results.jsonl'})")
+    results = _budgets_apart(results)
     summaries = summarise(results)
     by_task = defaultdict(list)
     for summary in summaries:

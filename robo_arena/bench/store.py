@@ -39,9 +39,20 @@ SCHEMA_FILE = Path(__file__).with_name("record_schema.json")
 log = logging.getLogger(__name__)
 
 
+def _canonical(value):
+    """Numbers by value (a target of 1 and of 1.0 are one run), containers recursively."""
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    if isinstance(value, dict):
+        return {key: _canonical(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_canonical(item) for item in value]
+    return value
+
+
 def run_key(settings: dict) -> str:
     """SHA-256 of the canonical JSON of a run's settings."""
-    text = json.dumps(settings, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    text = json.dumps(_canonical(settings), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 

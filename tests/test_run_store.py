@@ -110,7 +110,7 @@ def test_a_claim_of_a_dead_process_is_taken_over_and_a_live_one_is_not(tmp_path)
 
 # --- records: schema, file:line, duplicates, provenance ---------------------------------------
 
-BAD_LINES = ["null", "[1, 2]", '{"x": 1}', "COST"]
+BAD_LINES = ["null", "[1, 2]", '{"x": 1}', "COST", "CURVE"]
 
 
 @pytest.mark.parametrize("bad", BAD_LINES)
@@ -121,6 +121,9 @@ def test_a_line_that_is_not_a_record_names_file_and_line(tmp_path, bad):
     good = path.read_text()
     if bad == "COST":
         bad = json.dumps({**json.loads(good), "cost": "many"})
+    elif bad == "CURVE":
+        record = json.loads(good)
+        bad = json.dumps({**record, "curve": record["curve"][:-1] + [[1, 2, "3"]]})
     path.write_text(good + bad + "\n")
     with pytest.raises(UserError, match=rf"{path}:2: not a result record"):
         load_results(tmp_path)

@@ -56,19 +56,44 @@ def run_key(settings: dict) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+ARRAYS = ("curve", "evaluations")  # the long numeric tables of a grid record
+
+
 @functools.lru_cache(maxsize=1)
-def _validator():
+def _validators():
+    """The schema's validator, one for everything but the rows of :data:`ARRAYS` (jsonschema
+    checks each number on its own: slow for a curve of thousands of points), and those rows'
+    schemas (:func:`_rows_fit` checks them)."""
+    import copy
+
     import jsonschema
 
     schema = json.loads(SCHEMA_FILE.read_text())
     cls = jsonschema.validators.validator_for(schema)
     cls.check_schema(schema)
-    return cls(schema)
+    outline = copy.deepcopy(schema)
+    tables = {name: outline["$defs"]["run_record"]["properties"][name].pop("items") for name in ARRAYS}
+    return cls(schema), cls(outline), tables
+
+
+def _rows_fit(rows, row_schema: dict) -> bool:
+    """``rows`` as the schema's items would have them: arrays of numbers (JSON numbers load as
+    int or float; a bool is neither) of the allowed lengths."""
+    if not isinstance(rows, list):
+        return True  # the outline's own type check reports it
+    low, high = row_schema.get("minItems", 0), row_schema.get("maxItems", float("inf"))
+    return all(isinstance(row, list) and low <= len(row) <= high and all(type(x) in (int, float) for x in row)
+               for row in rows)
 
 
 def record_problem(record) -> str | None:
     """What makes ``record`` not a result record (None if it is one)."""
-    error = next(iter(sorted(_validator().iter_errors(record), key=lambda e: list(e.absolute_path))), None)
+    full, outline, tables = _validators()
+    errors = outline.iter_errors(record)
+    if isinstance(record, dict) and "study" not in record and not all(
+            _rows_fit(record.get(name, []), row_schema) for name, row_schema in tables.items()):
+        errors = full.iter_errors(record)  # the slow, exact check, for a record that fails anyway
+    error = next(iter(sorted(errors, key=lambda e: list(e.absolute_path))), None)
     if error is not None:
         where = "/".join(str(part) for part in error.absolute_path)
         return f"{'field ' + where + ': ' if where else ''}{error.message}"

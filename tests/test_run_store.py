@@ -92,6 +92,7 @@ def test_two_bench_processes_on_one_out_share_the_work(tmp_path):
     assert "6 runs from" in report
     rows = [line for line in report.splitlines() if line.startswith(("| bbr |", "| random |"))]
     assert len(rows) == 2 and all(row.split(" | ")[1] == "3" for row in rows)
+    assert write_report(out).read_text() == report  # the report is that of every record
     with sqlite3.connect(out / "runs.sqlite") as db:
         assert db.execute("SELECT status, COUNT(*) FROM runs GROUP BY status").fetchall() == [("done", 6)]
 
@@ -163,6 +164,9 @@ def test_a_second_record_of_a_run_is_reported_on_read_and_refused_on_write(tmp_p
 
 
 def test_every_record_carries_provenance_and_its_full_configuration():
+    from robo_arena.bench.provenance import git_revision
+
+    git_revision.cache_clear()  # HEAD as of now, not as of an earlier test in this process
     record = run_one(RunSpec(TASK, "bbr", 0, **QUICK))
     assert record_problem(json.loads(json.dumps(record))) is None
     packages = record["provenance"]["packages"]
@@ -177,12 +181,11 @@ def test_every_record_carries_provenance_and_its_full_configuration():
     assert record["key"] == store_module.run_key(run)
 
 
-def test_git_revision_is_none_outside_a_checkout(tmp_path, monkeypatch):
+def test_git_revision_is_none_outside_a_checkout(tmp_path):
     from robo_arena.bench import provenance
 
     copy = tmp_path / "provenance.py"
     shutil.copy(provenance.__file__, copy)
-    monkeypatch.setattr(provenance, "__file__", str(copy))
     namespace = {"__file__": str(copy), "__name__": "copied"}
     exec(compile(copy.read_text(), str(copy), "exec"), namespace)
     assert namespace["git_revision"]() is None

@@ -51,6 +51,8 @@ import math
 
 import numpy as np
 
+from robo_arena.sim import compiled
+
 __all__ = [
     "cast_rays",
     "cast_fans",
@@ -807,6 +809,8 @@ class SegmentCuller:
             dist, _ = _cast_core(o[:, 0], o[:, 1], *_fan_dirs(h, ang, c), self._table, max_range,
                                  self.table[st, bins], need_index=False)
             return dist
+        if compiled.enabled():
+            return self._compiled_fan_distances(o, h, ang, st, max_range)
         key = ang.tobytes()
         lhs = self._fan_lhs.get(key)
         if lhs is None:
@@ -829,6 +833,22 @@ class SegmentCuller:
         dist = np.full((c, a), max_range)
         np.divide(1.0, inv_t, out=dist, where=inv_t * max_range > 1.0)  # hits within range
         np.copyto(dist, 0.0, where=dist < _EPS_T)
+        return dist
+
+    def _compiled_fan_distances(self, o, h, ang, st, max_range):
+        """:meth:`fan_distances` by the numba kernel (the same floats)."""
+        from robo_arena.sim.raycast_kernels import fan_distances_kernel
+
+        key = ("kernel", ang.tobytes())
+        rays = self._fan_lhs.get(key)
+        if rays is None:
+            rays = self._fan_lhs[key] = (np.sin(ang), -np.cos(ang))
+        ends = self.__dict__.get("_ends_rows")
+        if ends is None:
+            ends = self._ends_rows = np.ascontiguousarray(np.concatenate([self.seg_a, self.seg_b], axis=1))
+        dist = np.empty((o.shape[0], ang.shape[0]))
+        fan_distances_kernel(o[:, 0], o[:, 1], h, st, rays[0], rays[1], ends, self.table, self.counts,
+                             self._bin_scale, self.n_heading_bins, max_range, _EPS_T, dist)
         return dist
 
 

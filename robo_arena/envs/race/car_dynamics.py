@@ -33,6 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robo_arena.sim import compiled
+
 GRAVITY = 9.81  # m/s^2
 AIR_DENSITY = 1.2  # kg/m^3
 
@@ -162,6 +164,8 @@ def substep_velocities(
     k = _constants(spec)
     turn = np.exp(1j * heading)  # the car's axis as a unit complex number
     car_frame = velocity * turn.conjugate()
+    if compiled.enabled():
+        return _compiled_substep(k, turn, velocity, car_frame, yaw_rate, yaw_gain, throttle, brake, gear, dt, out)
     u = car_frame.real  # forward speed
     w = car_frame.imag  # lateral speed (left positive)
     max_accel = k.max_accel
@@ -201,6 +205,25 @@ def substep_velocities(
     out[:, 1] = new_velocity.imag
     out[:, 2] = yaw_new
     return out, gear
+
+
+def _compiled_substep(k, turn, velocity, car_frame, yaw_rate, yaw_gain, throttle, brake, gear, dt, out):
+    """:func:`substep_velocities` by the numba kernel (the same floats): numpy gives the
+    car-frame velocity and ``tanh`` (numpy's ``tanh`` is not libm's, bit for bit)."""
+    from robo_arena.envs.race.kernels import substep_velocities_kernel
+
+    n = len(turn)
+    if out is None:
+        out = np.empty((n, 3))
+    automatic = gear is None
+    gear_out = np.empty(n, np.int64)
+    gear_in = gear_out if automatic else np.asarray(gear, dtype=np.int64)
+    substep_velocities_kernel(
+        turn, velocity, car_frame, np.tanh(car_frame.real), yaw_rate, yaw_gain, throttle, brake, gear_in,
+        automatic, k.shift_up, k.inv_top, k.half_accel, k.drive_limit, k.drag, k.rolling, k.max_accel,
+        k.yaw_accel, 1.0 / max(k.slip_recovery_time, dt), dt, out, gear_out,
+    )
+    return out, gear_out if automatic else gear
 
 
 def velocity_update(

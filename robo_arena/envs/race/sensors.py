@@ -32,6 +32,8 @@ import functools
 
 import numpy as np
 
+from robo_arena.sim import compiled
+
 SPEED_SCALE = 100.0  # m/s mapped to 1.0
 TORCS_RANGE = 200.0  # m, track rangefinders and opponent sensors
 LASER_RANGE = 50.0  # m, seed 003's lasers
@@ -98,6 +100,60 @@ def opponent_distances(
     sector += _row_starts(n)  # index into the flat (n * 36) result
     result = np.full(n * OPPONENT_SECTORS, np.inf)
     np.minimum.at(result, sector[valid], distance[valid])  # (1-D ufunc.at has a fast path)
+    return result.reshape(n, OPPONENT_SECTORS)
+
+
+@functools.lru_cache(maxsize=64)
+def _race_bounds(race_sizes: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """Per car, the first and one-past-last car index of its race (races stacked in order)."""
+    sizes = np.asarray(race_sizes, dtype=np.int64)
+    stop = np.cumsum(sizes)
+    first = stop - sizes
+    bounds = np.repeat(first, sizes), np.repeat(stop, sizes)
+    for array in bounds:
+        array.setflags(write=False)
+    return bounds
+
+
+def opponent_distances_by_race(
+    positions: np.ndarray, headings: np.ndarray, present: np.ndarray, race_sizes, rows: np.ndarray | None = None
+) -> np.ndarray:
+    """:func:`opponent_distances` of races stacked one after the other (``race_sizes`` cars
+    each), pair by pair within each race only: R x k x k pairs, not n x n, so the cost per car
+    does not grow with the number of races. The same floats as ``opponent_distances(...,
+    race)``; ``rows`` restricts the result (and, compiled, the work) to those cars."""
+    sizes = tuple(int(size) for size in race_sizes)
+    if compiled.enabled():
+        from robo_arena.envs.race import kernels
+
+        first, stop = _race_bounds(sizes)
+        return kernels.opponent_distances(positions, headings, present, first, stop, rows)
+    k = sizes[0]
+    if all(size == k for size in sizes):
+        result = _equal_races(positions, headings, present, len(sizes), k)
+    else:
+        bounds = np.cumsum((0,) + sizes)
+        result = np.concatenate([opponent_distances(positions[a:b], headings[a:b], present[a:b])
+                                 for a, b in zip(bounds[:-1], bounds[1:])])
+    return result if rows is None else result[rows]
+
+
+def _equal_races(positions, headings, present, n_races, k):
+    """(n_races * k, 36) opponent distances of ``n_races`` races of ``k`` cars each."""
+    n = n_races * k
+    if k < 2:
+        return np.full((n, OPPONENT_SECTORS), np.inf)
+    p = positions.reshape(n_races, k, 2)
+    offsets = p[:, None, :, :] - p[:, :, None, :]  # (r, i, j, 2): j seen from i, within race r
+    dx, dy = offsets[..., 0], offsets[..., 1]
+    distance = np.hypot(dx, dy)
+    bearing = np.arctan2(dy, dx) - headings.reshape(n_races, k)[:, :, None]
+    clockwise_from_behind = np.mod(np.pi - bearing, 2 * np.pi)  # 0 = straight behind (+180 deg)
+    sector = np.minimum((clockwise_from_behind // SECTOR_WIDTH).astype(np.int64), OPPONENT_SECTORS - 1)
+    valid = present.reshape(n_races, 1, k) & _off_diagonal(k)
+    sector += _row_starts(n).reshape(n_races, k, 1)  # index into the flat (n * 36) result
+    result = np.full(n * OPPONENT_SECTORS, np.inf)
+    np.minimum.at(result, sector[valid], distance[valid])
     return result.reshape(n, OPPONENT_SECTORS)
 
 

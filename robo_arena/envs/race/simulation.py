@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from robo_arena.envs.race import sensors
+from robo_arena.envs.race import kernels, sensors
 from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
@@ -399,7 +399,7 @@ class RaceSimulation:
 
     def _update_progress(self, racing: np.ndarray, contact: np.ndarray) -> np.ndarray:
         track = self.track
-        projection = track.project_near(self.position, self.track_index, self.projection_window)
+        projection = kernels.project_near(track, self.position, self.track_index, self.projection_window)
         self.projection = projection
         delta = projection.s - self.s
         delta -= track.length * np.rint(delta / track.length)  # shortest way round
@@ -514,15 +514,12 @@ def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) ->
     angle = stack(lambda sim: sim.projection.heading) - heading
     angle = (angle + np.pi) % (2 * np.pi) - np.pi
     ranges = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.TRACK_RAY_ANGLES, sensors.TORCS_RANGE)
-    if len(sims) == 1 and first.n_races == 1:
-        race = None
-    else:  # every race of every simulation gets its own id
-        offsets = np.cumsum([0] + [sim.n_races for sim in sims[:-1]])
-        race = np.concatenate([sim.race + offset for sim, offset in zip(sims, offsets)])
     if rows is None:
-        opponents = sensors.opponent_distances(position, heading, stack(lambda sim: sim.alive), race)
+        opponents = sensors.opponent_distances_by_race(position, heading, stack(lambda sim: sim.alive),
+                                                       [sim.cars_per_race for sim in sims for _ in range(sim.n_races)])
     else:  # opponents are every present car of the race, not only the rows asked for
-        opponents = sensors.opponent_distances(first.position, first.heading, first.alive, race)[rows]
+        opponents = sensors.opponent_distances_by_race(first.position, first.heading, first.alive,
+                                                       [first.cars_per_race] * first.n_races, rows)
     return sensors.torcs_observation(
         angle, stack(lambda sim: sim.projection.track_pos), ranges, forward, lateral,
         stack(lambda sim: sim.gear), opponents, config.sensor_noise, first.rng,

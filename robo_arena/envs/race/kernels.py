@@ -1,0 +1,186 @@
+"""Compiled (numba) kernels of the race step: tyre model, track projection, opponent sensors.
+
+Each kernel is a loop over cars that repeats, operation by operation, the numpy reference it
+replaces (:func:`robo_arena.envs.race.car_dynamics.substep_velocities`,
+:meth:`robo_arena.envs.race.tracks.Track.project_near`,
+:func:`robo_arena.envs.race.sensors.opponent_distances`), so both give the same floats; the
+callers pick one with :func:`robo_arena.sim.compiled.enabled`. The rays over the culling
+table are in :mod:`robo_arena.sim.raycast_kernels`.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from robo_arena.envs.race.tracks import Track, TrackProjection
+from robo_arena.sim import compiled
+from robo_arena.sim.compiled import complex_abs, complex_product, njit
+
+OPPONENT_SECTORS = 36
+_SECTOR_WIDTH = 2 * np.pi / OPPONENT_SECTORS
+
+
+@njit
+def substep_velocities_kernel(turn, velocity, car_frame, tanh_u, yaw_rate, yaw_gain, throttle, brake, gear,
+                              automatic, shift_up, inv_top, half_accel, drive_limit, drag, rolling, max_accel,
+                              yaw_accel, slip_rate, dt, out, gear_out):
+    """One sub-step of the tyre and engine model for every car (see ``substep_velocities``).
+
+    ``turn`` (n,) complex ``exp(i heading)``, ``velocity`` (n,) complex world-frame velocity,
+    ``car_frame`` (n,) complex ``u + i w`` and ``tanh_u`` = ``tanh(u)`` come from numpy (its
+    ``tanh`` is not libm's, bit for bit); writes ``vx, vy, omega`` into ``out`` (n, 3) and the
+    gears used into ``gear_out`` (the automatic choice where ``automatic``, else ``gear``)."""
+    n = turn.shape[0]
+    inv_dt = 1.0 / dt
+    brake_step = max_accel * dt
+    max_yaw_change = yaw_accel * dt
+    for i in range(n):
+        c = turn[i].real
+        s = turn[i].imag
+        vx = velocity[i].real
+        vy = velocity[i].imag
+        u = car_frame[i].real
+        w = car_frame[i].imag
+        if automatic:
+            g = 1
+            for threshold in shift_up:
+                if threshold <= u:
+                    g += 1
+        else:
+            g = gear[i]
+        gear_out[i] = g
+        index = g + 1
+        speed = abs(u)
+        x = speed * inv_top[index]
+        drive = (throttle[i] * half_accel[index]) * (1.5 + x * (1.0 - x)) * (1.0 if x < 1.0 else 0.0)
+        drive = min(max(drive, -drive_limit), drive_limit)
+        resistance = drag * u * speed + rolling * tanh_u[i]
+        u_after_drive = u + (drive - resistance) * dt
+        u_new = math.copysign(max(abs(u_after_drive) - brake[i] * brake_step, 0.0), u_after_drive)
+        accel_x = (u_new - u) * inv_dt
+        lateral_capacity = math.sqrt(max(max_accel * max_accel - accel_x * accel_x, 0.0))
+        yaw_limit = lateral_capacity / max(abs(u_new), 1e-3)
+        target_yaw = min(max(u_new * yaw_gain[i], -yaw_limit), yaw_limit)
+        yaw = yaw_rate[i]
+        yaw_new = yaw + min(max(target_yaw - yaw, -max_yaw_change), max_yaw_change)
+        desired_lateral = u_new * yaw_new - w * slip_rate
+        accel_y = min(max(desired_lateral, -lateral_capacity), lateral_capacity)
+        # velocity + (accel_x + i accel_y) * (turn * dt)
+        change_x, change_y = complex_product(accel_x, accel_y, c * dt, s * dt)
+        out[i, 0] = vx + change_x
+        out[i, 1] = vy + change_y
+        out[i, 2] = yaw_new
+
+
+@njit
+def project_near_kernel(px, py, hint, window, ax, ay, dnx, dny, ddx, ddy, start, length, vertex_heading,
+                        heading_step, track_length, half_width, index, s, lateral, heading, track_pos, rim):
+    """:meth:`Track.project_near` for points ``(px, py)``: the nearest centreline edge within
+    ``hint +- window`` (mod the edge count), with the same arithmetic (``r = z - a``,
+    ``t = clip(re(r dn), 0, 1)``, ``e = r - t d``, the first smallest ``|e|``). Writes the
+    projection's fields and ``rim`` (the winner on the window's rim: the caller searches those
+    points in full)."""
+    n = ax.shape[0]
+    width = 2 * window + 1
+    two_pi = 2.0 * np.pi
+    for i in range(px.shape[0]):
+        best_abs = np.inf
+        best_col = 0
+        bj = 0
+        bt = 0.0
+        bex = 0.0
+        bey = 0.0
+        for col in range(width):
+            j = (hint[i] + col - window) % n
+            rx = px[i] - ax[j]
+            ry = py[i] - ay[j]
+            t = complex_product(rx, ry, dnx[j], dny[j])[0]
+            t = min(max(t, 0.0), 1.0)
+            ex = rx - t * ddx[j]
+            ey = ry - t * ddy[j]
+            a = complex_abs(ex, ey)
+            if a < best_abs:
+                best_abs = a
+                best_col = col
+                bj = j
+                bt = t
+                bex = ex
+                bey = ey
+        side = complex_product(bex, bey, dnx[bj], dny[bj])[1]  # > 0: left of travel
+        if bt >= 1.0:  # nearest to vertex j + 1: reported on edge j + 1 at t = 0
+            bj = (bj + 1) % n
+            bt = 0.0
+        index[i] = bj
+        off = math.copysign(best_abs, side)
+        lateral[i] = off
+        arc = start[bj] + bt * length[bj]
+        if arc >= track_length:
+            arc -= track_length
+        s[i] = arc
+        heading[i] = (vertex_heading[bj] + bt * heading_step[bj] + np.pi) % two_pi - np.pi
+        track_pos[i] = off / half_width
+        rim[i] = best_col % (width - 1) == 0
+
+
+@njit
+def opponent_distances_kernel(px, py, heading, present, race_first, race_stop, rows, out):
+    """Nearest present car of the same race per 10-degree sector, for the cars ``rows``.
+
+    Car ``i``'s race is cars ``race_first[i] .. race_stop[i] - 1``; ``out`` (len(rows), 36),
+    pre-filled with inf, receives the distances. The pairs are those of each race (R x k x k),
+    and the sector is found with the same float floor division as the numpy path."""
+    two_pi = 2 * np.pi
+    for row in range(rows.shape[0]):
+        i = rows[row]
+        for j in range(race_first[i], race_stop[i]):
+            if j == i or not present[j]:
+                continue
+            dx = px[j] - px[i]
+            dy = py[j] - py[i]
+            distance = math.hypot(dx, dy)
+            bearing = math.atan2(dy, dx) - heading[i]
+            behind = (np.pi - bearing) % two_pi  # 0 = straight behind (+180 deg)
+            sector = min(int(behind // _SECTOR_WIDTH), OPPONENT_SECTORS - 1)
+            if distance < out[row, sector]:
+                out[row, sector] = distance
+
+
+@lru_cache(maxsize=32)
+def _edge_arrays(track: Track) -> tuple:
+    """A track's centreline edges as the float arrays :func:`project_near_kernel` reads."""
+    a, dn, d = track._a, track._dn, track._d
+    along = np.stack([track.cumulative[:-1], track.edge_length, track._vertex_heading, track._heading_step])
+    return (np.ascontiguousarray(a.real), np.ascontiguousarray(a.imag), np.ascontiguousarray(dn.real),
+            np.ascontiguousarray(dn.imag), np.ascontiguousarray(d.real), np.ascontiguousarray(d.imag),
+            *(np.ascontiguousarray(row) for row in along))
+
+
+def project_near(track: Track, points: np.ndarray, hint: np.ndarray, window: int) -> TrackProjection:
+    """``track.project_near(points, hint, window)``, by :func:`project_near_kernel` where the
+    compiled kernels are on."""
+    n = len(track._a)
+    if not compiled.enabled() or window < 1 or 2 * window + 1 >= n:
+        return track.project_near(points, hint, window)
+    k = len(points)
+    index = np.empty(k, np.intp)
+    fields = [np.empty(k) for _ in range(4)]
+    rim = np.empty(k, np.bool_)
+    project_near_kernel(points[:, 0], points[:, 1], hint, window, *_edge_arrays(track), track.length,
+                        0.5 * track.width, index, *fields, rim)
+    result = TrackProjection(index, *fields)
+    if rim.any():
+        for field, exact in zip(result, track.project(np.asarray(points)[rim])):  # full search for those
+            field[rim] = exact
+    return result
+
+
+def opponent_distances(positions: np.ndarray, headings: np.ndarray, present: np.ndarray,
+                       race_first: np.ndarray, race_stop: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+    """(len(rows), 36) by :func:`opponent_distances_kernel` (every car without ``rows``)."""
+    rows = np.arange(len(positions)) if rows is None else np.asarray(rows, dtype=np.intp)
+    out = np.full((len(rows), OPPONENT_SECTORS), np.inf)
+    opponent_distances_kernel(positions[:, 0], positions[:, 1], headings, present, race_first, race_stop, rows, out)
+    return out

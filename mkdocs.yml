@@ -42,5 +42,6 @@ nav:
       - PPO: baselines/ppo.md
   - Benchmarking your algorithm: benchmarking-your-algorithm.md
   - Results: results.md
+  - Performance: performance.md
   - API: api.md
   - Changelog: changelog.md

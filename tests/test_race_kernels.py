@@ -171,3 +171,24 @@ def test_env_observations_are_the_same_compiled_or_not_with_parked_cars():
 
     fast, reference = _both(rollout)
     assert fast == reference
+
+
+@pytest.mark.parametrize("preset", ["torcs", "lasers7"])
+def test_observations_at_random_poses_are_the_same_compiled_or_not(preset):
+    rng = np.random.default_rng(6)
+    sim = RaceSimulation(RaceConfig(n_cars=16, sensors=preset), n_races=200)
+    sim.reset(np.random.default_rng(6))
+    position, heading = _poses(sim.track, rng, sim.n)
+    position[0:-1:7] = position[1::7]  # cars on top of each other
+    sim.position, sim.heading = position, heading
+    sim.velocity = rng.normal(0.0, 40.0, (sim.n, 2))
+    sim.projection = sim.track.project(position)
+    sim.gear = rng.integers(-1, 7, sim.n)
+    sim.alive = rng.random(sim.n) < 0.8
+    rows = np.sort(rng.choice(sim.n, 500, replace=False))
+    for selection in (None, rows):
+        fast, reference = _both(lambda: sim.observe(selection))
+        assert np.isfinite(reference).all()
+        if preset == "torcs":
+            assert (reference[:, 24:] < 1.0).any() and (reference[:, 2:21] < 1.0).all(axis=1).mean() > 0.5
+        _assert_same(fast, reference)

@@ -63,6 +63,7 @@ __all__ = [
 ]
 
 _EPS_T = 1e-9  # metres: |t| < _EPS_T counts as a hit at distance 0
+EPS_T = _EPS_T
 _EPS_U = 1e-9  # segment parameter tolerance at the end points
 _U_HALF = 0.5 + _EPS_U
 # Brute force: cap on the number of float64 elements of one (fans x rays x 2M)
@@ -835,19 +836,23 @@ class SegmentCuller:
         np.copyto(dist, 0.0, where=dist < _EPS_T)
         return dist
 
+    def kernel_rays(self, ang):
+        """``(sin a, -cos a, ends)`` that :func:`~robo_arena.sim.raycast_kernels.fan_distances_kernel`
+        reads for ray angles ``ang``: ``ends`` (M, 4) holds each segment's ``ax, ay, bx, by``."""
+        key = ("kernel", ang.tobytes())
+        rays = self._fan_lhs.get(key)
+        if rays is None:
+            ends = np.ascontiguousarray(np.concatenate([self.seg_a, self.seg_b], axis=1))
+            rays = self._fan_lhs[key] = (np.sin(ang), -np.cos(ang), ends)
+        return rays
+
     def _compiled_fan_distances(self, o, h, ang, st, max_range):
         """:meth:`fan_distances` by the numba kernel (the same floats)."""
         from robo_arena.sim.raycast_kernels import fan_distances_kernel
 
-        key = ("kernel", ang.tobytes())
-        rays = self._fan_lhs.get(key)
-        if rays is None:
-            rays = self._fan_lhs[key] = (np.sin(ang), -np.cos(ang))
-        ends = self.__dict__.get("_ends_rows")
-        if ends is None:
-            ends = self._ends_rows = np.ascontiguousarray(np.concatenate([self.seg_a, self.seg_b], axis=1))
+        sin_a, neg_cos_a, ends = self.kernel_rays(ang)
         dist = np.empty((o.shape[0], ang.shape[0]))
-        fan_distances_kernel(o[:, 0], o[:, 1], h, st, rays[0], rays[1], ends, self.table, self.counts,
+        fan_distances_kernel(o[:, 0], o[:, 1], h, st, sin_a, neg_cos_a, ends, self.table, self.counts,
                              self._bin_scale, self.n_heading_bins, max_range, _EPS_T, dist)
         return dist
 

@@ -15,12 +15,17 @@ from functools import lru_cache
 
 import numpy as np
 
+from robo_arena.envs.race import sensors
 from robo_arena.envs.race.tracks import Track, TrackProjection
 from robo_arena.sim import compiled
 from robo_arena.sim.compiled import complex_abs, complex_product, njit
+from robo_arena.sim.raycast import EPS_T
+from robo_arena.sim.raycast_kernels import fan_distances_kernel
 
-OPPONENT_SECTORS = 36
-_SECTOR_WIDTH = 2 * np.pi / OPPONENT_SECTORS
+OPPONENT_SECTORS = sensors.OPPONENT_SECTORS
+_SECTOR_WIDTH = sensors.SECTOR_WIDTH
+TORCS_RANGE = sensors.TORCS_RANGE
+SPEED_SCALE = sensors.SPEED_SCALE
 
 
 @njit
@@ -183,4 +188,55 @@ def opponent_distances(positions: np.ndarray, headings: np.ndarray, present: np.
     rows = np.arange(len(positions)) if rows is None else np.asarray(rows, dtype=np.intp)
     out = np.full((len(rows), OPPONENT_SECTORS), np.inf)
     opponent_distances_kernel(positions[:, 0], positions[:, 1], headings, present, race_first, race_stop, rows, out)
+    return out
+
+
+@njit
+def torcs_observation_kernel(ox, oy, heading, vx, vy, station, track_heading, track_pos, gear, present, race_first,
+                             race_stop, rows, sin_a, neg_cos_a, ends, table, counts, bin_scale, n_bins, ray_range,
+                             eps_t, ranges, opponents, out):
+    """The noise-free torcs observation of the cars ``rows`` into ``out`` (len(rows), 60)
+    float32: the rays (:func:`fan_distances_kernel`, into ``ranges``), the opponents
+    (:func:`opponent_distances_kernel`, into ``opponents``, pre-filled with inf) and the
+    assembly of :func:`robo_arena.envs.race.sensors.torcs_observation`, with the same floats."""
+    fan_distances_kernel(ox[rows], oy[rows], heading[rows], station[rows], sin_a, neg_cos_a, ends, table, counts,
+                         bin_scale, n_bins, ray_range, eps_t, ranges)
+    opponent_distances_kernel(ox, oy, heading, present, race_first, race_stop, rows, opponents)
+    two_pi = 2.0 * np.pi
+    for row in range(rows.shape[0]):
+        i = rows[row]
+        h = heading[i]
+        forward, lateral = complex_product(vx[i], vy[i], math.cos(-h), math.sin(-h))  # velocity * exp(-i h)
+        angle = (track_heading[i] - h + np.pi) % two_pi - np.pi
+        out[row, 0] = angle / np.pi
+        out[row, 1] = min(max(track_pos[i], -1.0), 1.0)
+        for r in range(ranges.shape[1]):
+            out[row, 2 + r] = min(ranges[row, r], TORCS_RANGE) / TORCS_RANGE
+        out[row, 21] = min(max(forward * (1.0 / SPEED_SCALE), -1.0), 1.0)
+        out[row, 22] = min(max(lateral * (1.0 / SPEED_SCALE), -1.0), 1.0)
+        out[row, 23] = gear[i] / 6.0
+        for sector in range(OPPONENT_SECTORS):
+            out[row, 24 + sector] = min(opponents[row, sector], TORCS_RANGE) / TORCS_RANGE
+
+
+def torcs_observation(sensing, position, heading, velocity, edge, track_heading, track_pos, gear, present, race_sizes,
+                      rows=None):
+    """(len(rows), 60) float32 noise-free torcs observations by :func:`torcs_observation_kernel`
+    (every car without ``rows``), or None where the rays' culling table has an empty (station,
+    heading bin) (the numpy path handles those)."""
+    station_of_edge, culler = sensing.tables(sensors.TORCS_RANGE)
+    if not culler._counts_positive:
+        return None
+    first, stop = sensors._race_bounds(tuple(race_sizes))
+    n = len(position)
+    rows = np.arange(n) if rows is None else np.asarray(rows, dtype=np.intp)
+    sin_a, neg_cos_a, ends = culler.kernel_rays(sensors.TRACK_RAY_ANGLES)
+    m = len(rows)
+    ranges = np.empty((m, len(sin_a)))
+    opponents = np.full((m, OPPONENT_SECTORS), np.inf)
+    out = np.empty((m, 60), np.float32)
+    torcs_observation_kernel(position[:, 0], position[:, 1], heading, velocity[:, 0], velocity[:, 1],
+                             station_of_edge[edge], track_heading, track_pos, gear, present, first, stop, rows,
+                             sin_a, neg_cos_a, ends, culler.table, culler.counts, culler._bin_scale,
+                             culler.n_heading_bins, sensors.TORCS_RANGE, EPS_T, ranges, opponents, out)
     return out

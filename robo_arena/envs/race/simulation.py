@@ -37,6 +37,7 @@ from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, 
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
 from robo_arena.envs.race.tracks import Track, TrackProjection, make_track
+from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import record_simulation_call
 from robo_arena.sim.validation import check_int
 from robo_arena.sim.world import ROBOT, WALL, BodyStates, ContactLog, add_static_segments, make_space
@@ -494,6 +495,10 @@ def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) ->
         raise ValueError("observe_races: rows needs a single simulation")
     if config.sensor_noise > 0 and len(sims) > 1:
         return np.concatenate([observe_races([sim]) for sim in sims])
+    if config.sensors == "torcs" and config.sensor_noise == 0 and compiled.enabled():
+        observations = _compiled_torcs(sims, rows)
+        if observations is not None:
+            return observations
     if len(sims) > 1:
         stack = lambda get: np.concatenate([get(sim) for sim in sims])  # noqa: E731
     elif rows is None:
@@ -523,4 +528,20 @@ def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) ->
     return sensors.torcs_observation(
         angle, stack(lambda sim: sim.projection.track_pos), ranges, forward, lateral,
         stack(lambda sim: sim.gear), opponents, config.sensor_noise, first.rng,
+    )
+
+
+def _compiled_torcs(sims: list[RaceSimulation], rows: np.ndarray | None) -> np.ndarray | None:
+    """:func:`observe_races` of the noise-free torcs preset in one compiled call (the same
+    floats), or None where the kernel does not apply (see :func:`kernels.torcs_observation`)."""
+    first = sims[0]
+    if len(sims) == 1:
+        get = lambda field: field(first)  # noqa: E731
+    else:
+        get = lambda field: np.concatenate([field(sim) for sim in sims])  # noqa: E731
+    return kernels.torcs_observation(
+        first.sensing, get(lambda sim: sim.position), get(lambda sim: sim.heading), get(lambda sim: sim.velocity),
+        get(lambda sim: sim.projection.index), get(lambda sim: sim.projection.heading),
+        get(lambda sim: sim.projection.track_pos), get(lambda sim: sim.gear), get(lambda sim: sim.alive),
+        [sim.cars_per_race for sim in sims for _ in range(sim.n_races)], rows,
     )

@@ -33,17 +33,20 @@ from baselines.evaluation.race import RaceEvaluator
 
 
 def genomes_that_drive(ev: RaceEvaluator, n: int, rng: np.random.Generator) -> np.ndarray:
-    """A hand-set 60-10-5 network that follows the track axis in 1st gear, plus small noise.
+    """A hand-set 60-10-5 network that follows the track axis slowly in 1st gear, plus small noise.
 
-    Hidden neuron 0 sums 4 x angle to the axis - 2 x track position; the steering output
-    is sigmoid(8 (h0 - 1/2)); accelerator 0.3, brake ~0, gear 1 from output biases.
+    Hidden neuron 0 sums 20 x angle to the axis - 4 x track position; the steering output
+    is sigmoid(8 (h0 - 1/2)); accelerator sigmoid(-3) (about 0.05), brake ~0, gear 1 from output
+    biases. With more throttle (0.1 to 0.3, any steering gain tried) every car leaves the
+    track at `circuit`'s first corner, about 100 m from the start; at this one all 80 keep
+    driving for 600 steps (about 170 m), so the timings are of cars that race.
     """
     net = ev.controller()
     g = np.zeros(net.n_params)
-    g[0 * 10 + 0], g[1 * 10 + 0] = 4.0, -2.0  # input -> hidden 0
+    g[0 * 10 + 0], g[1 * 10 + 0] = 20.0, -4.0  # input -> hidden 0
     out = 61 * 10  # second layer block (11, 5)
     g[out + 0 * 5 + 3], g[out + 10 * 5 + 3] = 8.0, -4.0  # steer
-    g[out + 10 * 5 + 0] = -0.85  # accelerator
+    g[out + 10 * 5 + 0] = -3.0  # accelerator
     g[out + 10 * 5 + 1] = -6.0  # brake
     g[out + 10 * 5 + 4] = -0.92  # gear: round(7 sigmoid - 1) = 1
     return g + rng.normal(0.0, 0.01, (n, net.n_params))

@@ -52,6 +52,7 @@ from robo_arena.sim import compiled  # noqa: E402
 
 JSON_PATH = ROOT / "results" / "benchmarks" / "suite.json"
 DOC_PATH = ROOT / "docs" / "performance.md"
+FIGURE_PATH = ROOT / "docs" / "performance_scaling.png"
 
 
 # ---------------------------------------------------------------------- figures
@@ -225,13 +226,40 @@ def _scaling(quick: bool, steps: int) -> list[dict]:
     """Microseconds per car-step (step + observe) of batches of 8-car and 1-car races."""
     rows = []
     shapes = [(1, 8), (16, 8), (128, 8), (1, 1), (256, 1)] if quick else \
-        [(1, 8), (4, 8), (16, 8), (64, 8), (128, 8), (1, 1), (16, 1), (64, 1), (256, 1)]
+        [(1, 8), (4, 8), (16, 8), (64, 8), (128, 8), (1, 1), (16, 1), (64, 1), (256, 1), (256, 4)]
     timers = {shape: _batched_race(*shape, steps=max(20, steps // 10)) for shape in shapes}
     rates = _rounds({f"{r} x {k}": timers[(r, k)] for r, k in shapes}, 3)
     for r, k in shapes:
         rate = rates[f"{r} x {k}"]
         rows.append({"races": r, "cars_per_race": k, "cars": r * k, "agent_steps_per_s": rate, "us_per_car_step": 1e6 / rate})
     return rows
+
+
+def _plot_scaling(scaling: list[dict], path: Path) -> None:
+    """Agent-steps/s and microseconds per car-step against the number of cars, one line per
+    race size."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, (rate_axis, cost_axis) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for k in sorted({row["cars_per_race"] for row in scaling}):
+        rows = sorted((row for row in scaling if row["cars_per_race"] == k), key=lambda row: row["cars"])
+        cars = [row["cars"] for row in rows]
+        label = f"{k} car{'s' if k > 1 else ''} a race"
+        rate_axis.plot(cars, [row["agent_steps_per_s"] for row in rows], "o-", label=label)
+        cost_axis.plot(cars, [row["us_per_car_step"] for row in rows], "o-", label=label)
+    for axis, title in ((rate_axis, "agent-steps/s"), (cost_axis, "us per car-step")):
+        axis.set_xscale("log", base=2)
+        axis.set_yscale("log")
+        axis.set_xlabel("cars in the batch (races x cars a race)")
+        axis.set_title(title)
+        axis.grid(True, which="both", alpha=0.3)
+    rate_axis.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
 
 
 def _machine() -> str:
@@ -277,6 +305,7 @@ def _markdown(result: dict) -> str:
     for row in result["scaling"]:
         lines.append(f"| {row['races']} | {row['cars_per_race']} | {row['cars']} | {row['agent_steps_per_s']:,.0f} | "
                      f"{row['us_per_car_step']:.1f} |")
+    lines += ["", f"![agent-steps/s and cost per car-step against the cars of the batch]({FIGURE_PATH.name})"]
     lines += [
         "",
         "## Compiled kernels",
@@ -327,7 +356,8 @@ def main() -> None:
     JSON_PATH.parent.mkdir(parents=True, exist_ok=True)
     JSON_PATH.write_text(json.dumps(result, indent=2) + "\n")
     DOC_PATH.write_text(_markdown(result))
-    print(f"wrote {JSON_PATH.relative_to(ROOT)} and {DOC_PATH.relative_to(ROOT)}")
+    _plot_scaling(scaling, FIGURE_PATH)
+    print(f"wrote {JSON_PATH.relative_to(ROOT)}, {DOC_PATH.relative_to(ROOT)} and {FIGURE_PATH.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

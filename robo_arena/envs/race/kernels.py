@@ -153,6 +153,34 @@ def opponent_distances_kernel(px, py, heading, present, race_first, race_stop, r
                 out[row, sector] = distance
 
 
+@njit
+def progress_kernel(s_new, s_old, racing, net_distance, lap, car_steps, dt, length, lap_start_time, delta,
+                    completed):
+    """The lap book-keeping arithmetic of a control step: each racing car's progress ``delta``
+    along the centreline (the shortest way round), added to ``net_distance``; ``completed``
+    where a lap is done; the lap-1 timer started where a car crossed the start line."""
+    for i in range(s_new.shape[0]):
+        d = s_new[i] - s_old[i]
+        d -= length * np.rint(d / length)
+        if not racing[i]:
+            d = 0.0
+        delta[i] = d
+        net = net_distance[i] + d
+        net_distance[i] = net
+        completed[i] = racing[i] and net >= (lap[i] + 1) * length
+        if racing[i] and net >= 0 and net - d < 0:
+            lap_start_time[i] = car_steps[i] * dt
+
+
+def progress(s_new, s_old, racing, net_distance, lap, car_steps, dt, length, lap_start_time):
+    """:func:`progress_kernel` on fresh ``delta`` and ``completed`` arrays, which it returns."""
+    n = len(s_new)
+    delta = np.empty(n)
+    completed = np.empty(n, np.bool_)
+    progress_kernel(s_new, s_old, racing, net_distance, lap, car_steps, dt, length, lap_start_time, delta, completed)
+    return delta, completed
+
+
 @lru_cache(maxsize=32)
 def _edge_arrays(track: Track) -> tuple:
     """A track's centreline edges as the float arrays :func:`project_near_kernel` reads."""

@@ -402,27 +402,31 @@ class RaceSimulation:
         track = self.track
         projection = kernels.project_near(track, self.position, self.track_index, self.projection_window)
         self.projection = projection
-        delta = projection.s - self.s
-        delta -= track.length * np.rint(delta / track.length)  # shortest way round
-        delta = np.where(racing, delta, 0.0)
+        if compiled.enabled():  # the same floats in one call, lap-1 timers included
+            delta, completed = kernels.progress(projection.s, self.s, racing, self.net_distance, self.lap,
+                                                self.car_steps, self.dt, track.length, self.lap_start_time)
+        else:
+            delta = projection.s - self.s
+            delta -= track.length * np.rint(delta / track.length)  # shortest way round
+            delta = np.where(racing, delta, 0.0)
+            self.net_distance += delta
+            completed = racing & (self.net_distance >= (self.lap + 1) * track.length)
+            # The timer of lap 1 starts at the first crossing of the line (never a car completing a lap).
+            crossed_start = racing & (self.net_distance >= 0) & (self.net_distance - delta < 0)
+            self.lap_start_time[crossed_start] = self.car_steps[crossed_start] * self.dt
         self.progress = delta
         self.s = projection.s
         self.track_index = projection.index
-        self.net_distance += delta
-        time = self.car_steps * self.dt  # (n,) s since each car's start
-        completed = racing & (self.net_distance >= (self.lap + 1) * track.length)
         finished_now = np.zeros(self.n, bool)
         for index in np.flatnonzero(completed):
+            time = self.car_steps[index] * self.dt  # s since the car's start
             self.lap[index] += 1
-            self.lap_times[index].append(float(time[index] - self.lap_start_time[index]))
-            self.lap_start_time[index] = time[index]
+            self.lap_times[index].append(float(time - self.lap_start_time[index]))
+            self.lap_start_time[index] = time
             self.clean_laps[index] = 0 if self.lap_dirty[index] else self.clean_laps[index] + 1
             self.lap_dirty[index] = contact[index]
             if self.lap[index] >= self.config.max_laps:
                 finished_now[index] = True
-        # The timer of lap 1 starts at the first crossing of the line.
-        crossed_start = racing & (self.net_distance >= 0) & (self.net_distance - delta < 0)
-        self.lap_start_time[crossed_start] = time[crossed_start]
         if finished_now.any():
             self.finished |= finished_now
             self._retire(finished_now)

@@ -12,7 +12,16 @@ runs:
 * :func:`use_compiled` switches for a block of code (the tests compare both paths with it).
 
 The kernels are written to repeat the numpy path's arithmetic operation by operation, so both
-give the same floats; ``tests/test_race_kernels.py`` checks them against each other.
+give the same floats; ``tests/test_race_kernels.py`` checks them against each other. Where
+numpy's own loops round differently from plain IEEE arithmetic (its complex multiply and
+``matmul`` fuse a multiply and an add on FMA-capable CPUs; its complex ``abs`` is a scaled
+formula, not libm's ``hypot``), probes at import time find out which rounding this numpy uses
+and the kernels' helpers (:func:`complex_product`, :func:`two_term_product`,
+:func:`complex_abs`) follow it. ``tanh`` (numpy's SIMD version is not libm's) is left to numpy.
+
+numba's cache is keyed on the source file of each kernel (and the CPU): after editing this
+module, delete the ``*.nbi``/``*.nbc`` files in ``__pycache__`` so that the kernels that inline
+its helpers are compiled again.
 """
 
 from __future__ import annotations

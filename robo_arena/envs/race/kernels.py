@@ -1,10 +1,12 @@
-"""Compiled (numba) kernels of the race step: tyre model, track projection, opponent sensors.
+"""Compiled (numba) kernels of the race step: tyre model, track projection, lap book-keeping,
+opponent sensors and the torcs observation.
 
 Each kernel is a loop over cars that repeats, operation by operation, the numpy reference it
 replaces (:func:`robo_arena.envs.race.car_dynamics.substep_velocities`,
-:meth:`robo_arena.envs.race.tracks.Track.project_near`,
-:func:`robo_arena.envs.race.sensors.opponent_distances`), so both give the same floats; the
-callers pick one with :func:`robo_arena.sim.compiled.enabled`. The rays over the culling
+:meth:`robo_arena.envs.race.tracks.Track.project_near`, the progress arithmetic of
+``RaceSimulation._update_progress``, :func:`robo_arena.envs.race.sensors.opponent_distances`
+and :func:`~robo_arena.envs.race.sensors.torcs_observation`), so both give the same floats;
+the callers pick one with :func:`robo_arena.sim.compiled.enabled`. The rays over the culling
 table are in :mod:`robo_arena.sim.raycast_kernels`.
 """
 

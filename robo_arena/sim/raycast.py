@@ -51,7 +51,7 @@ import math
 
 import numpy as np
 
-from robo_arena.sim import compiled
+from robo_arena.sim import compiled, raycast_kernels
 
 __all__ = [
     "cast_rays",
@@ -848,11 +848,9 @@ class SegmentCuller:
 
     def _compiled_fan_distances(self, o, h, ang, st, max_range):
         """:meth:`fan_distances` by the numba kernel (the same floats)."""
-        from robo_arena.sim.raycast_kernels import fan_distances_kernel
-
         sin_a, neg_cos_a, ends = self.kernel_rays(ang)
         dist = np.empty((o.shape[0], ang.shape[0]))
-        fan_distances_kernel(o[:, 0], o[:, 1], h, st, sin_a, neg_cos_a, ends, self.table, self.counts,
+        raycast_kernels.fan_distances_kernel(o[:, 0], o[:, 1], h, st, sin_a, neg_cos_a, ends, self.table, self.counts,
                              self._bin_scale, self.n_heading_bins, max_range, _EPS_T, dist)
         return dist
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robo_arena.envs.race import kernels
 from robo_arena.sim import compiled
 
 GRAVITY = 9.81  # m/s^2
@@ -210,15 +211,13 @@ def substep_velocities(
 def _compiled_substep(k, turn, velocity, car_frame, yaw_rate, yaw_gain, throttle, brake, gear, dt, out):
     """:func:`substep_velocities` by the numba kernel (the same floats): numpy gives the
     car-frame velocity and ``tanh`` (numpy's ``tanh`` is not libm's, bit for bit)."""
-    from robo_arena.envs.race.kernels import substep_velocities_kernel
-
     n = len(turn)
     if out is None:
         out = np.empty((n, 3))
     automatic = gear is None
     gear_out = np.empty(n, np.int64)
     gear_in = gear_out if automatic else np.asarray(gear, dtype=np.int64)
-    substep_velocities_kernel(
+    kernels.substep_velocities_kernel(
         turn, velocity, car_frame, np.tanh(car_frame.real), yaw_rate, yaw_gain, throttle, brake, gear_in,
         automatic, k.shift_up, k.inv_top, k.half_accel, k.drive_limit, k.drag, k.rolling, k.max_accel,
         k.yaw_accel, 1.0 / max(k.slip_recovery_time, dt), dt, out, gear_out,

@@ -315,7 +315,8 @@ def _markdown(result: dict) -> str:
         "`robo_arena/sim/raycast_kernels.py`) that give the numpy reference's floats bit for bit",
         "(`tests/test_race_kernels.py`). `ROBO_ARENA_NUMBA=0` selects the numpy path; where numba cannot",
         "be imported the numpy path runs and a warning says so once. The kernels compile on first use",
-        "and are cached next to their modules (`cache=True`), so only the first process pays the compile.",
+        "and are cached next to their modules (`cache=True`), so only the first process pays the compile;",
+        "`python benchmarks/numba_compile_time.py` measures both costs (compiling, loading from the cache).",
         "",
     ]
     return "\n".join(lines)

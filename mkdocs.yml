@@ -43,5 +43,6 @@ nav:
   - Benchmarking your algorithm: benchmarking-your-algorithm.md
   - Distributed grids: distributed.md
   - Results: results.md
+  - Performance: performance.md
   - API: api.md
   - Changelog: changelog.md

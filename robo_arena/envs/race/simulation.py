@@ -32,11 +32,12 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from robo_arena.envs.race import sensors
+from robo_arena.envs.race import kernels, sensors
 from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
 from robo_arena.envs.race.tracks import Track, TrackProjection, make_track
+from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import record_simulation_call
 from robo_arena.sim.validation import check_int
 from robo_arena.sim.world import ROBOT, WALL, BodyStates, ContactLog, add_static_segments, make_space
@@ -399,29 +400,33 @@ class RaceSimulation:
 
     def _update_progress(self, racing: np.ndarray, contact: np.ndarray) -> np.ndarray:
         track = self.track
-        projection = track.project_near(self.position, self.track_index, self.projection_window)
+        projection = kernels.project_near(track, self.position, self.track_index, self.projection_window)
         self.projection = projection
-        delta = projection.s - self.s
-        delta -= track.length * np.rint(delta / track.length)  # shortest way round
-        delta = np.where(racing, delta, 0.0)
+        if compiled.enabled():  # the same floats in one call, lap-1 timers included
+            delta, completed = kernels.progress(projection.s, self.s, racing, self.net_distance, self.lap,
+                                                self.car_steps, self.dt, track.length, self.lap_start_time)
+        else:
+            delta = projection.s - self.s
+            delta -= track.length * np.rint(delta / track.length)  # shortest way round
+            delta = np.where(racing, delta, 0.0)
+            self.net_distance += delta
+            completed = racing & (self.net_distance >= (self.lap + 1) * track.length)
+            # The timer of lap 1 starts at the first crossing of the line (never a car completing a lap).
+            crossed_start = racing & (self.net_distance >= 0) & (self.net_distance - delta < 0)
+            self.lap_start_time[crossed_start] = self.car_steps[crossed_start] * self.dt
         self.progress = delta
         self.s = projection.s
         self.track_index = projection.index
-        self.net_distance += delta
-        time = self.car_steps * self.dt  # (n,) s since each car's start
-        completed = racing & (self.net_distance >= (self.lap + 1) * track.length)
         finished_now = np.zeros(self.n, bool)
         for index in np.flatnonzero(completed):
+            time = self.car_steps[index] * self.dt  # s since the car's start
             self.lap[index] += 1
-            self.lap_times[index].append(float(time[index] - self.lap_start_time[index]))
-            self.lap_start_time[index] = time[index]
+            self.lap_times[index].append(float(time - self.lap_start_time[index]))
+            self.lap_start_time[index] = time
             self.clean_laps[index] = 0 if self.lap_dirty[index] else self.clean_laps[index] + 1
             self.lap_dirty[index] = contact[index]
             if self.lap[index] >= self.config.max_laps:
                 finished_now[index] = True
-        # The timer of lap 1 starts at the first crossing of the line.
-        crossed_start = racing & (self.net_distance >= 0) & (self.net_distance - delta < 0)
-        self.lap_start_time[crossed_start] = time[crossed_start]
         if finished_now.any():
             self.finished |= finished_now
             self._retire(finished_now)
@@ -494,6 +499,10 @@ def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) ->
         raise ValueError("observe_races: rows needs a single simulation")
     if config.sensor_noise > 0 and len(sims) > 1:
         return np.concatenate([observe_races([sim]) for sim in sims])
+    if config.sensors == "torcs" and config.sensor_noise == 0 and compiled.enabled():
+        observations = _compiled_torcs(sims, rows)
+        if observations is not None:
+            return observations
     if len(sims) > 1:
         stack = lambda get: np.concatenate([get(sim) for sim in sims])  # noqa: E731
     elif rows is None:
@@ -514,16 +523,29 @@ def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) ->
     angle = stack(lambda sim: sim.projection.heading) - heading
     angle = (angle + np.pi) % (2 * np.pi) - np.pi
     ranges = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.TRACK_RAY_ANGLES, sensors.TORCS_RANGE)
-    if len(sims) == 1 and first.n_races == 1:
-        race = None
-    else:  # every race of every simulation gets its own id
-        offsets = np.cumsum([0] + [sim.n_races for sim in sims[:-1]])
-        race = np.concatenate([sim.race + offset for sim, offset in zip(sims, offsets)])
     if rows is None:
-        opponents = sensors.opponent_distances(position, heading, stack(lambda sim: sim.alive), race)
+        opponents = sensors.opponent_distances_by_race(position, heading, stack(lambda sim: sim.alive),
+                                                       [sim.cars_per_race for sim in sims for _ in range(sim.n_races)])
     else:  # opponents are every present car of the race, not only the rows asked for
-        opponents = sensors.opponent_distances(first.position, first.heading, first.alive, race)[rows]
+        opponents = sensors.opponent_distances_by_race(first.position, first.heading, first.alive,
+                                                       [first.cars_per_race] * first.n_races, rows)
     return sensors.torcs_observation(
         angle, stack(lambda sim: sim.projection.track_pos), ranges, forward, lateral,
         stack(lambda sim: sim.gear), opponents, config.sensor_noise, first.rng,
+    )
+
+
+def _compiled_torcs(sims: list[RaceSimulation], rows: np.ndarray | None) -> np.ndarray | None:
+    """:func:`observe_races` of the noise-free torcs preset in one compiled call (the same
+    floats), or None where the kernel does not apply (see :func:`kernels.torcs_observation`)."""
+    first = sims[0]
+    if len(sims) == 1:
+        get = lambda field: field(first)  # noqa: E731
+    else:
+        get = lambda field: np.concatenate([field(sim) for sim in sims])  # noqa: E731
+    return kernels.torcs_observation(
+        first.sensing, get(lambda sim: sim.position), get(lambda sim: sim.heading), get(lambda sim: sim.velocity),
+        get(lambda sim: sim.projection.index), get(lambda sim: sim.projection.heading),
+        get(lambda sim: sim.projection.track_pos), get(lambda sim: sim.gear), get(lambda sim: sim.alive),
+        [sim.cars_per_race for sim in sims for _ in range(sim.n_races)], rows,
     )

@@ -55,7 +55,7 @@ from baselines.controllers import (
     race_discrete_actions,
     race_torcs_actions,
 )
-from baselines.controllers.inputs import race_inputs
+from baselines.race_inputs import race_inputs
 from baselines.evolution import GA, RankGA
 
 STALL_STEPS = 100  # control steps (5 s) ...

@@ -29,7 +29,7 @@ import json
 from pathlib import Path
 
 from baselines.controllers.activations import ACTIVATIONS
-from baselines.controllers.inputs import RACE_INPUTS
+from baselines.race_inputs import RACE_INPUTS
 from baselines.evaluation import evolve
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-# environment -> (module, play's default arguments); the BBR of each: baselines.bbr.BBR_CONTROLLERS
+# environment -> (module, play's default arguments); the BBR of each: robo_arena.envs.heuristics
 PLAYABLE = {
     "race_v0": ("robo_arena.race_v0", dict(n_cars=4, max_laps=2, max_steps=3000)),
     "predator_prey_v0": ("robo_arena.predator_prey_v0", dict(n_predators=1, n_prey=1)),
@@ -57,9 +57,9 @@ def _make_env(args):
 
 def _controller(name: str, env_name: str, env):
     if name == "bbr":
-        from baselines.bbr import bbr_for_env
+        from robo_arena.envs.heuristics import heuristic_for_env
 
-        return bbr_for_env(env_name, env)
+        return heuristic_for_env(env_name, env)
     rng = np.random.default_rng(0)
     for agent in env.possible_agents:
         env.action_space(agent).seed(int(rng.integers(2**31)))
@@ -120,7 +120,7 @@ def list_environments(args) -> int:
     import pettingzoo
 
     import robo_arena  # noqa: F401  (registers)
-    from robo_arena.bench.methods import METHODS
+    from robo_arena.bench.registry import method_entries
     from robo_arena.bench.tasks import TASKS
 
     print("environments:")
@@ -130,10 +130,23 @@ def list_environments(args) -> int:
     print("tasks:")
     for task in TASKS.values():
         print(f"  {task.id}: {task.description}")
-    print("methods:")
-    for name in sorted(METHODS):
-        print(f"  {name}")
+    print("methods (and the tasks each one trains on):")
+    for name, entry in method_entries().items():
+        print(f"  {name}: {', '.join(entry.tasks()) or 'no registered task'}")
+        if entry.description:
+            print(f"      {entry.description}")
     return 0
+
+
+def _check_methods(methods, tasks) -> None:
+    """UserError, before any work, for a method that is not registered or does not fit a task."""
+    from robo_arena.bench.registry import check_method
+    from robo_arena.bench.tasks import get_task
+
+    for task_id in tasks:
+        task = get_task(task_id)
+        for method in methods:
+            check_method(method, task)
 
 
 def _at_least(value: int, low: int, option: str) -> None:
@@ -149,6 +162,7 @@ def bench(args) -> int:
     _at_least(args.first_seed, 0, "--first-seed")
     if args.workers is not None:
         _at_least(args.workers, 1, "--workers")
+    _check_methods(args.methods, args.tasks)
 
     specs = [
         RunSpec(task, method, seed, budget=args.budget, target=args.target)
@@ -167,6 +181,7 @@ def bench(args) -> int:
 def train(args) -> int:
     from robo_arena.bench.grid import RunSpec, run_one
 
+    _check_methods([args.method], [args.task])
     result = run_one(RunSpec(args.task, args.method, args.seed, budget=args.budget, target=args.target))
     curve = result.pop("curve")
     for key, value in result.items():
@@ -200,7 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="robo-arena", description="robo_arena environments and baselines")
     commands = parser.add_subparsers(dest="command", required=True)
 
-    listing = commands.add_parser("list", help="list the registered environments")
+    listing = commands.add_parser("list", help="list the environments, tasks and methods (and which tasks each fits)")
     listing.set_defaults(func=list_environments)
 
     playing = commands.add_parser("play", help="play an environment with a controller into a GIF or MP4")

@@ -307,7 +307,7 @@ def test_curve_counts_laps_of_every_evaluation_of_a_generation():
 
 def test_centred_inputs_respond_to_what_the_car_sees():
     from baselines.controllers import FeedForward
-    from baselines.controllers.inputs import race_inputs
+    from baselines.race_inputs import race_inputs
 
     obs = np.zeros((2, 60))
     obs[:, 2:21] = [[4.0 / 200] * 19, [40.0 / 200] * 19]  # walls at 4 m, then 40 m

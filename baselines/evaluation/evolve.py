@@ -16,7 +16,7 @@ Algorithms (``--algo``):
 
 ``--hidden`` and ``--activation`` change the network (default per ``--algo``, sigmoid units).
 ``--inputs centred`` feeds the network re-centred sensors
-(:mod:`baselines.controllers.inputs`) instead of race_v0's observation; with it ``rankga``
+(:mod:`baselines.race_inputs`) instead of race_v0's observation; with it ``rankga``
 drives clean laps of ``circuit`` (``docs/baselines/evolution.md``).
 
 Fitness is the race distance (m along the centreline from the start line, capped at
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.controllers.activations import ACTIVATIONS
-from baselines.controllers.inputs import RACE_INPUTS
+from baselines.race_inputs import RACE_INPUTS
 from baselines.evaluation.executors import KINDS, make_executor
 from baselines.evaluation.race import RaceEvaluator
 from baselines.evaluation.runner import CURVE_FIELDS, RunResult, run_evolution

@@ -49,7 +49,7 @@ from baselines.controllers import (
     race_discrete_actions,
     race_torcs_actions,
 )
-from baselines.controllers.inputs import RACE_INPUTS, race_inputs
+from baselines.race_inputs import RACE_INPUTS, race_inputs
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.env import action_controls
 from robo_arena.envs.race.sensors import OBSERVATION_SIZE
@@ -116,7 +116,7 @@ class RaceEvaluator:
             ``stall_steps`` steps (0: never).
         shared_space: race a call's races of k cars in one simulation (see the module docstring).
         inputs: what the network sees: ``"unit"``, race_v0's observation, or ``"centred"``,
-            re-centred (:mod:`baselines.controllers.inputs`).
+            re-centred (:mod:`baselines.race_inputs`).
     """
 
     track: str = "circuit"

@@ -12,7 +12,7 @@ import importlib
 def _play_against_bbr(task, controller, role: str, epochs: int, seed: int) -> float:
     """Capture rate over ``epochs`` epochs with switched starts (seed 004), epoch e on seed
     ``seed + e``, of ``controller`` playing ``role`` against the other side's BBR."""
-    from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy, play_epochs
+    from robo_arena.envs.predator_prey.heuristic import PredatorBBR, PreyBBR, TeamPolicy, play_epochs
 
     env = importlib.import_module(task.env_module).parallel_env(**dict(task.env_kwargs))
     config = env.config

@@ -52,7 +52,7 @@ class RunSpec:
     def check(self) -> None:
         """ValueError naming what is wrong (task, method, seed, budget, target), before any run starts."""
         self.make_task()  # an unknown task or a target the task does not allow
-        check_method(self.method)
+        check_method(self.method, self.make_task())  # a method that does not fit the task, too
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**32:
             raise ValueError(f"seed={self.seed!r} is not allowed; allowed: a whole number from 0 to 2**32 - 1")
         if self.budget is not None:

@@ -1,5 +1,8 @@
 """Input adapters: race_v0 observations -> network inputs.
 
+They read race_v0's sensor ranges, so they live outside :mod:`baselines.controllers` (the
+controllers know no environment; ``lint-imports`` checks it).
+
 race_v0 normalises every sensor by its full range (rangefinders and opponent sensors by 200 m,
 lasers by 50 m, speed by 100 m/s; :mod:`robo_arena.envs.race.sensors`). On the small
 ``circuit`` (about 8 m wide, the furthest wall seen ahead about 40 m away) that leaves the

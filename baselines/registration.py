@@ -1,0 +1,78 @@
+"""This repository's learning methods, registered with the harness.
+
+``pyproject.toml`` names :func:`register` in the entry-point group ``robo_arena.methods``, so
+:mod:`robo_arena.bench.registry` calls it the first time a method is looked up (``robo-arena
+list``, ``train``, ``bench``, a grid worker). Each method is built only when a run needs it
+(its module, and torch for PPO, is imported then), and declares the environments it trains on.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from robo_arena.bench.registry import register_method
+
+RACE = ("robo_arena.race_v0",)
+PREDATOR_PREY = ("robo_arena.predator_prey_v0",)
+ROVER = ("robo_arena.rover_v0",)
+PHOTOTAXIS = ("robo_arena.phototaxis_v0",)
+ALL_ENVIRONMENTS = RACE + PREDATOR_PREY + ROVER + PHOTOTAXIS  # the environments with PPO_DEFAULTS
+
+_HARNESS = "baselines.harness_methods"
+# name -> (factory "module:function", environments, description)
+METHODS = {
+    "ga-seed003": (f"{_HARNESS}:ga_seed003", RACE, "seed 003's GA, 10 cars a generation, lasers7, discrete actions"),
+    "ga-seed003-c5": (f"{_HARNESS}:ga_seed003_c5", RACE, "ga-seed003 with 5 cars a generation"),
+    "rankga-seed000": (f"{_HARNESS}:rankga_seed000", RACE, "seed 000's RankGA, 8 cars a race, torcs sensors"),
+    **{
+        f"rankga-seed000-k{k}": (f"{_HARNESS}:rankga_seed000_k{k}", RACE, f"rankga-seed000 with {k} car{'s' if k > 1 else ''} a race")
+        for k in (1, 2, 4, 16)
+    },
+    "rankga-seed000-centred": (f"{_HARNESS}:rankga_seed000_centred", RACE,
+                               "rankga-seed000 with re-centred network inputs"),
+    "ga-seed004": (f"{_HARNESS}:ga_seed004", PREDATOR_PREY,
+                   "seed 004's GA evolving one side's recurrent network against the other side's BBR"),
+    "ga-seed004-light": (f"{_HARNESS}:ga_seed004_light", PREDATOR_PREY, "ga-seed004 with the ambient-light inputs"),
+    "ga-seed004-modular": (f"{_HARNESS}:ga_seed004_modular", PREDATOR_PREY,
+                           "ga-seed004's modular network with light inputs (setup C)"),
+    "coevolution-seed004": (f"{_HARNESS}:coevolution_seed004", PREDATOR_PREY,
+                            "seed 004's co-evolution of predators and prey"),
+    "ga-seed002": (f"{_HARNESS}:ga_seed002", ROVER, "seed 002's GA on its MLP over the front6 sensors"),
+    "ga-seed001-trnn": (f"{_HARNESS}:ga_seed001_trnn", PHOTOTAXIS,
+                        "seed 001's GA on its TRNN (PRESEL init, PARTIAL mutation)"),
+    "ga-seed001-trnn-random": (f"{_HARNESS}:ga_seed001_trnn_random", PHOTOTAXIS, "ga-seed001-trnn with RANDOM init"),
+    "ga-seed001-trnn-total": (f"{_HARNESS}:ga_seed001_trnn_total", PHOTOTAXIS, "ga-seed001-trnn with TOTAL mutation"),
+    "ga-seed001-trnn-random-total": (f"{_HARNESS}:ga_seed001_trnn_random_total", PHOTOTAXIS,
+                                     "ga-seed001-trnn with RANDOM init and TOTAL mutation"),
+    "ga-seed001-pnn": (f"{_HARNESS}:ga_seed001_pnn", PHOTOTAXIS, "seed 001's GA on its plastic PNN"),
+    "ppo": ("baselines.ppo.harness:ppo", ALL_ENVIRONMENTS, "SB3 PPO with shared parameters (PPO_DEFAULTS)"),
+    "ppo-batched": ("baselines.ppo.harness:ppo_batched", RACE, "ppo with 16 races side by side in one simulation"),
+}
+
+
+class LazyFactory:
+    """Builds a method from ``"module:function"``, importing the module only when called."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def __call__(self):
+        module, function = self.path.split(":")
+        return getattr(importlib.import_module(module), function)()
+
+    def __repr__(self) -> str:
+        return f"LazyFactory({self.path!r})"
+
+
+# Methods that fit only some tasks of their environment: seed 003's lasers7 sensors and 5 or 10
+# cars a race are not tunable in race-cars-per-race-v0 (torcs sensors, 1 to 16 cars in powers of 2).
+TASKS_ONLY = {
+    "ga-seed003": ("race-clean-laps-v0",),
+    "ga-seed003-c5": ("race-clean-laps-v0",),
+}
+
+
+def register() -> None:
+    """Register every method of :data:`METHODS` (the ``robo_arena.methods`` entry point)."""
+    for name, (path, envs, description) in METHODS.items():
+        register_method(name, LazyFactory(path), envs=envs, tasks=TASKS_ONLY.get(name), description=description)

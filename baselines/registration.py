@@ -65,10 +65,12 @@ class LazyFactory:
 
 
 # Methods that fit only some tasks of their environment: seed 003's lasers7 sensors and 5 or 10
-# cars a race are not tunable in race-cars-per-race-v0 (torcs sensors, 1 to 16 cars in powers of 2).
+# cars a race are not tunable in race-cars-per-race-v0 (torcs sensors, 1 to 16 cars in powers of
+# 2), and the monitor's race batch of ppo-batched serves clean-laps tasks only.
 TASKS_ONLY = {
     "ga-seed003": ("race-clean-laps-v0",),
     "ga-seed003-c5": ("race-clean-laps-v0",),
+    "ppo-batched": ("race-clean-laps-v0",),
 }
 
 

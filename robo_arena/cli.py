@@ -2,7 +2,8 @@
 
 Sub-commands so far:
 
-* ``robo-arena list`` — the environments, tasks and methods that are registered.
+* ``robo-arena list`` — the environments, tasks and methods that are registered, and the tasks
+  each method fits.
 * ``robo-arena play ENV`` — play any environment with its hand-coded (BBR) or a random
   controller and save a GIF or MP4 (``--set NAME=VALUE`` passes environment arguments).
 * ``robo-arena train`` — train one method on one task with one seed; print what it cost.
@@ -230,7 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     playing.set_defaults(func=play)
 
     training = commands.add_parser("train", help="train one method on one task with one seed")
-    training.add_argument("method", help="method name (see `list`)")
+    training.add_argument("method", help="method name (see `list`: the registered methods and the tasks each fits)")
     training.add_argument("--task", default="race-clean-laps-v0", help="task id (see `list`)")
     training.add_argument("--seed", type=int, default=0, help="seed")
     training.add_argument("--budget", type=int, default=None, help="agent-steps (default: the task's)")
@@ -239,7 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     benching = commands.add_parser("bench", help="run a grid of methods x tasks x seeds and write the report")
     benching.add_argument("--tasks", nargs="+", default=["race-clean-laps-v0"], help="task ids (see `list`)")
-    benching.add_argument("--methods", nargs="+", default=["bbr", "random"], help="method names (see `list`)")
+    benching.add_argument("--methods", nargs="+", default=["bbr", "random"],
+                          help="method names (see `list`: the registered methods and the tasks each fits)")
     benching.add_argument("--seeds", type=int, default=3, help="number of seeds per (task, method)")
     benching.add_argument("--first-seed", type=int, default=0, help="first seed")
     benching.add_argument("--budget", type=int, default=None, help="agent-steps per run (default: the task's)")

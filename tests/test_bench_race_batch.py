@@ -99,7 +99,8 @@ def test_unsupported_tasks_are_refused():
         LearningCostMonitor(get_task("hunt-v0")).make_race_batch(2)
     with pytest.raises(ValueError, match="success 'finished'"):
         LearningCostMonitor(get_task("race-cars-per-race-v0")).make_race_batch(2)
-    with pytest.raises(ValueError, match="ppo-batched trains on race tasks only"):
+    # refused by the method registry before the run, naming the tasks ppo-batched fits
+    with pytest.raises(ValueError, match="method 'ppo-batched' does not train on task hunt-v0 .*fits: race-clean-laps-v0;"):
         run_one(RunSpec("hunt-v0", "ppo-batched", 0, budget=1000))
 
 

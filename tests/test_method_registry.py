@@ -169,3 +169,10 @@ def test_the_methods_mapping_registers_and_forgets():
         METHODS.pop("nothing")
     with pytest.raises(UserError, match="unknown method 'nothing'"):
         check_method("nothing")
+
+
+def test_an_install_without_the_entry_points_says_so():
+    empty = registry.MethodRegistry(group="robo_arena.no_such_group")
+    with pytest.raises(UserError, match="no package registers methods through the 'robo_arena.no_such_group' entry "
+                                        "points: is this repository installed"):
+        empty.entry("ga-seed003")

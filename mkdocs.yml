@@ -42,6 +42,7 @@ nav:
       - PPO: baselines/ppo.md
   - Benchmarking your algorithm: benchmarking-your-algorithm.md
   - Distributed grids: distributed.md
+  - Architecture: architecture.md
   - Results: results.md
   - Performance: performance.md
   - API: api.md

@@ -2,7 +2,8 @@
 
 Sub-commands so far:
 
-* ``robo-arena list`` — the environments, tasks and methods that are registered.
+* ``robo-arena list`` — the environments, tasks and methods that are registered, and the tasks
+  each method fits.
 * ``robo-arena play ENV`` — play any environment with its hand-coded (BBR) or a random
   controller and save a GIF or MP4 (``--set NAME=VALUE`` passes environment arguments).
 * ``robo-arena train`` — train one method on one task with one seed; print what it cost.
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-# environment -> (module, play's default arguments); the BBR of each: baselines.bbr.BBR_CONTROLLERS
+# environment -> (module, play's default arguments); the BBR of each: robo_arena.envs.heuristics
 PLAYABLE = {
     "race_v0": ("robo_arena.race_v0", dict(n_cars=4, max_laps=2, max_steps=3000)),
     "predator_prey_v0": ("robo_arena.predator_prey_v0", dict(n_predators=1, n_prey=1)),
@@ -57,9 +58,9 @@ def _make_env(args):
 
 def _controller(name: str, env_name: str, env):
     if name == "bbr":
-        from baselines.bbr import bbr_for_env
+        from robo_arena.envs.heuristics import heuristic_for_env
 
-        return bbr_for_env(env_name, env)
+        return heuristic_for_env(env_name, env)
     rng = np.random.default_rng(0)
     for agent in env.possible_agents:
         env.action_space(agent).seed(int(rng.integers(2**31)))
@@ -120,7 +121,7 @@ def list_environments(args) -> int:
     import pettingzoo
 
     import robo_arena  # noqa: F401  (registers)
-    from robo_arena.bench.methods import METHODS
+    from robo_arena.bench.registry import method_entries
     from robo_arena.bench.tasks import TASKS
 
     print("environments:")
@@ -130,10 +131,23 @@ def list_environments(args) -> int:
     print("tasks:")
     for task in TASKS.values():
         print(f"  {task.id}: {task.description}")
-    print("methods:")
-    for name in sorted(METHODS):
-        print(f"  {name}")
+    print("methods (and the tasks each one trains on):")
+    for name, entry in method_entries().items():
+        print(f"  {name}: {', '.join(entry.tasks()) or 'no registered task'}")
+        if entry.description:
+            print(f"      {entry.description}")
     return 0
+
+
+def _check_methods(methods, tasks) -> None:
+    """UserError, before any work, for a method that is not registered or does not fit a task."""
+    from robo_arena.bench.registry import check_method
+    from robo_arena.bench.tasks import get_task
+
+    for task_id in tasks:
+        task = get_task(task_id)
+        for method in methods:
+            check_method(method, task)
 
 
 def _at_least(value: int, low: int, option: str) -> None:
@@ -152,6 +166,7 @@ def bench(args) -> int:
         _at_least(args.workers, 1, "--workers")
     if args.scheduler is not None and args.executor != "dask":
         raise ValueError(f"--scheduler {args.scheduler} needs --executor dask, not --executor {args.executor}")
+    _check_methods(args.methods, args.tasks)
 
     specs = [
         RunSpec(task, method, seed, budget=args.budget, target=args.target)
@@ -178,6 +193,7 @@ def bench(args) -> int:
 def train(args) -> int:
     from robo_arena.bench.grid import RunSpec, run_one
 
+    _check_methods([args.method], [args.task])
     result = run_one(RunSpec(args.task, args.method, args.seed, budget=args.budget, target=args.target))
     curve = result.pop("curve")
     for key, value in result.items():
@@ -211,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="robo-arena", description="robo_arena environments and baselines")
     commands = parser.add_subparsers(dest="command", required=True)
 
-    listing = commands.add_parser("list", help="list the registered environments")
+    listing = commands.add_parser("list", help="list the environments, tasks and methods (and which tasks each fits)")
     listing.set_defaults(func=list_environments)
 
     playing = commands.add_parser("play", help="play an environment with a controller into a GIF or MP4")
@@ -226,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     playing.set_defaults(func=play)
 
     training = commands.add_parser("train", help="train one method on one task with one seed")
-    training.add_argument("method", help="method name (see `list`)")
+    training.add_argument("method", help="method name (see `list`: the registered methods and the tasks each fits)")
     training.add_argument("--task", default="race-clean-laps-v0", help="task id (see `list`)")
     training.add_argument("--seed", type=int, default=0, help="seed")
     training.add_argument("--budget", type=int, default=None, help="agent-steps (default: the task's)")
@@ -235,7 +251,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     benching = commands.add_parser("bench", help="run a grid of methods x tasks x seeds and write the report")
     benching.add_argument("--tasks", nargs="+", default=["race-clean-laps-v0"], help="task ids (see `list`)")
-    benching.add_argument("--methods", nargs="+", default=["bbr", "random"], help="method names (see `list`)")
+    benching.add_argument("--methods", nargs="+", default=["bbr", "random"],
+                          help="method names (see `list`: the registered methods and the tasks each fits)")
     benching.add_argument("--seeds", type=int, default=3, help="number of seeds per (task, method)")
     benching.add_argument("--first-seed", type=int, default=0, help="first seed")
     benching.add_argument("--budget", type=int, default=None, help="agent-steps per run (default: the task's)")

@@ -30,6 +30,16 @@ and the monitor checks before each of its own calls, and in :meth:`LearningCostM
 that no call happened in the process that it neither made itself nor made for an evaluation
 (``env.unwrapped.step(...)``, an environment the method built itself). A run that did is
 stopped with reason ``"bypassed"`` and can never count as solved.
+
+Every run records every axis, whatever its task charges: ``attempts`` (the attempts rule of
+:mod:`robo_arena.bench.attempts`: failed learner episodes numbered below the one that
+succeeded), ``cars_destroyed``, ``learner_agent_steps`` (agent-steps of the learner's agents
+only: a task with ``extra["role"]`` learns the agents named ``{role}_*``, and a scripted
+opponent's steps are not the learner's), ``env_steps``, ``wall_time`` and ``cpu_time``
+(``time.process_time``). A task's ``cost_rule`` says which is its ``cost``: ``"v0"`` (every
+task published so far) charges ``task.cost`` as it always did and counts every agent's steps
+as ``agent_steps``; ``"attempts"`` charges ``attempts`` and counts the learner's agent-steps
+as ``agent_steps`` (and its budget).
 """
 
 from __future__ import annotations
@@ -41,7 +51,8 @@ from typing import TYPE_CHECKING
 
 from pettingzoo.utils import BaseParallelWrapper
 
-from robo_arena.bench.tasks import Task, check_budget
+from robo_arena.bench.attempts import AttemptLedger
+from robo_arena.bench.tasks import COST_RULES, Task, check_budget
 from robo_arena.sim.parallel_env import simulation_calls
 
 if TYPE_CHECKING:
@@ -95,6 +106,14 @@ def _judged_by_evaluation(infos: dict) -> float:
 # success name -> function(infos) giving the progress measure compared with the task's target
 SUCCESS_CRITERIA = {"clean_laps": _clean_laps, "finished": _finishers, "evaluation": _judged_by_evaluation}
 
+# success name -> function(info, target): True when this one agent's episode is a success
+# (the attempts rule's winner); a task judged by evaluation has no successful training episode
+AGENT_SUCCEEDED = {
+    "clean_laps": lambda info, target: info.get("clean_laps", 0) >= target,
+    "finished": lambda info, target: bool(info.get("finished")),
+    "evaluation": lambda info, target: False,
+}
+
 
 @dataclass
 class CostRecord:
@@ -116,6 +135,17 @@ class CostRecord:
     evaluations: list = field(default_factory=list)  # (episodes, agent_steps, cost, score), not charged
     race: dict | None = None  # race tasks with success "finished": seed 000 Table 4's figures (RaceOutcomes)
     bypassed: bool = False  # some environment was reset or stepped behind the monitor's back
+    # every axis, whatever the task charges (see the module docstring)
+    cost_rule: str = "v0"
+    attempts: int = 0  # while training: failed episodes so far; once stopped: the attempts rule's figure
+    agent_episodes: int = 0  # learner agent episodes started (the attempts rule's numbering)
+    cars_destroyed: int = 0
+    learner_agent_steps: int = 0
+    cpu_time: float = 0.0  # time.process_time of this process since the monitor was built
+    attempts_at_success: int | None = None
+    cpu_time_at_success: float | None = None
+    validation_score: float | None = None  # tasks judged by evaluation: the score that reached the target
+    test_score: float | None = None  # the same controller once on the held-out test seeds
 
 
 class RaceOutcomes:
@@ -152,12 +182,21 @@ class LearningCostMonitor:
             raise ValueError(f"task {task.id}: unknown cost {task.cost!r}; known: {sorted(COST_COUNTERS)}")
         if task.success not in SUCCESS_CRITERIA:
             raise ValueError(f"task {task.id}: unknown success {task.success!r}; known: {sorted(SUCCESS_CRITERIA)}")
+        if task.cost_rule not in COST_RULES:
+            raise ValueError(f"task {task.id}: unknown cost_rule {task.cost_rule!r}; known: {list(COST_RULES)}")
         self.task = task
         self.budget = check_budget(task.budget if budget is None else budget)
         self._count_cost = COST_COUNTERS[task.cost]
         self._progress = SUCCESS_CRITERIA[task.success]
-        self.record = CostRecord()
+        self._agent_succeeded = AGENT_SUCCEEDED[task.success]
+        self.charges_attempts = task.cost_rule == "attempts"
+        role = task.extra.get("role")
+        self.learner_prefix = f"{role}_" if role else ""  # the learner's agents' names start with it
+        self.ledger = AttemptLedger()
+        self._winner: int | None = None  # number of the episode that succeeded
+        self.record = CostRecord(cost_rule=task.cost_rule)
         self._started = time.perf_counter()
+        self._cpu_started = time.process_time()
         self._curve_every = curve_every
         self._next_sample = 0
         self._controller_source = None
@@ -188,8 +227,26 @@ class LearningCostMonitor:
     def _count_episodes(self, n: int) -> None:
         """``n`` episodes started (a reset, or the first steps of a batch's races)."""
         self.record.episodes += n
-        if self.task.cost in PER_RESET_COSTS:
+        if self.task.cost in PER_RESET_COSTS and not self.charges_attempts:
             self.record.cost += n
+
+    def is_learner(self, agent: str) -> bool:
+        """Whether ``agent`` is one of the learner's agents (its steps and episodes are charged)."""
+        return agent.startswith(self.learner_prefix)
+
+    def _start_agent_episodes(self, n: int) -> range:
+        """``n`` learner agent episodes start now, in slot order: their numbers."""
+        self.record.agent_episodes += n
+        return self.ledger.start(n)
+
+    def _end_agent_episodes(self, failed: int, winners=()) -> None:
+        """``failed`` learner episodes ended without success; ``winners``: the numbers of
+        episodes that succeeded in this step (the lowest is the run's winner)."""
+        if failed:
+            self.ledger.fail(failed)
+            self.record.attempts = self.ledger.failed
+        if winners and self._winner is None:
+            self._winner = min(winners)
 
     def register_controller(self, source) -> None:
         """For tasks judged by evaluation: ``source()`` returns the method's current controller,
@@ -250,24 +307,42 @@ class LearningCostMonitor:
     def _succeed(self) -> None:
         record = self.record
         record.solved = True
+        self._settle_attempts()
         record.cost_at_success = record.cost
         record.env_steps_at_success = record.env_steps
         record.agent_steps_at_success = record.agent_steps
         record.wall_time_at_success = record.wall_time
+        record.attempts_at_success = record.attempts
+        record.cpu_time_at_success = record.cpu_time
         self._stop("solved")
 
-    def _on_step(self, n_actions: int, terminations: dict, infos: dict, new_collisions: int = 0) -> None:
-        self._count_steps(1, n_actions, self._count_cost(terminations, infos, new_collisions),
-                          float(self._progress(infos)))
+    def _settle_attempts(self) -> None:
+        """The attempts rule's figure, now that training stops (every episode still running is
+        truncated by the stop)."""
+        record = self.record
+        record.attempts = self.ledger.charged(self._winner if record.solved else None)
+        record.cpu_time = time.process_time() - self._cpu_started
+        if self.charges_attempts:
+            record.cost = record.attempts
 
-    def _count_steps(self, env_steps: int, agent_steps: int, cost: int, progress: float) -> None:
+    def _on_step(self, actions, terminations: dict, infos: dict, new_collisions: int = 0) -> None:
+        learner_steps = sum(1 for agent in actions if self.is_learner(agent))
+        destroyed = _cars_destroyed(terminations, infos, new_collisions)
+        self._count_steps(1, len(actions), self._count_cost(terminations, infos, new_collisions),
+                          float(self._progress(infos)), learner_steps, destroyed)
+
+    def _count_steps(self, env_steps: int, agent_steps: int, cost: int, progress: float,
+                     learner_agent_steps: int, cars_destroyed: int) -> None:
         """Charge ``env_steps`` environment steps (one control step of one race each) holding
-        ``agent_steps`` agent-steps and ``cost``; ``progress`` is the success measure seen.
-        Raises TrainingStopped (after counting) on success or when the budget is spent."""
+        ``agent_steps`` agent-steps (``learner_agent_steps`` of them the learner's), ``cost``
+        (the task's v0 cost counter) and ``cars_destroyed``; ``progress`` is the success measure
+        seen. Raises TrainingStopped (after counting) on success or when the budget is spent."""
         record = self.record
         record.env_steps += env_steps
-        record.agent_steps += agent_steps
-        record.cost += cost
+        record.learner_agent_steps += learner_agent_steps
+        record.agent_steps += learner_agent_steps if self.charges_attempts else agent_steps
+        record.cars_destroyed += cars_destroyed
+        record.cost = record.attempts if self.charges_attempts else record.cost + cost
         record.best_progress = max(record.best_progress, progress)
         record.wall_time = time.perf_counter() - self._started
         if record.agent_steps >= self._next_sample:
@@ -280,6 +355,8 @@ class LearningCostMonitor:
 
     def _stop(self, reason: str) -> None:
         record = self.record
+        if not record.solved:
+            self._settle_attempts()
         record.stop_reason = reason
         record.curve.append((record.agent_steps, record.cost, record.best_progress))
         raise TrainingStopped(reason)
@@ -292,6 +369,7 @@ class LearningCostMonitor:
             self.record.stop_reason = "bypassed"
         if not self.stopped:
             self.record.wall_time = time.perf_counter() - self._started
+            self.record.cpu_time = time.process_time() - self._cpu_started
         if self.race_outcomes is not None:
             self.record.race = self.race_outcomes.as_dict()
         return asdict(self.record)
@@ -306,16 +384,22 @@ class MonitoredEnv(BaseParallelWrapper):
         self._collisions: dict = {}  # agent -> info["collisions"] seen last in this episode
         self._race_steps = 0
         self._racing: dict = {}  # agent -> last info, cars still racing (race tasks)
+        self._numbers: dict = {}  # learner agent -> number of its running episode (attempts rule)
 
     def reset(self, seed=None, options=None):
-        self._monitor._on_reset()
+        monitor = self._monitor
+        monitor._on_reset()
         self._abandon_race()
+        monitor._end_agent_episodes(len(self._numbers))  # reset before their end: failed
+        self._numbers = {}
         try:
             result = self.env.reset(seed=seed, options=options)
         finally:
-            self._monitor._account_calls()
+            monitor._account_calls()
         self._collisions = {}
         self._race_steps = 0
+        learners = [agent for agent in self.env.agents if monitor.is_learner(agent)]
+        self._numbers = dict(zip(learners, monitor._start_agent_episodes(len(learners))))
         return result
 
     def step(self, actions):
@@ -330,11 +414,28 @@ class MonitoredEnv(BaseParallelWrapper):
                 count = int(info["collisions"])
                 new_collisions += max(0, count - self._collisions.get(agent, 0))
                 self._collisions[agent] = count
-        outcomes = self._monitor.race_outcomes
+        monitor = self._monitor
+        outcomes = monitor.race_outcomes
         if outcomes is not None:
             self._record_race_ends(outcomes, terminations, truncations, infos)
-        self._monitor._on_step(len(actions), terminations, infos, new_collisions)
+        self._count_agent_episodes(terminations, truncations, infos)
+        monitor._on_step(actions, terminations, infos, new_collisions)
         return observations, rewards, terminations, truncations, infos
+
+    def _count_agent_episodes(self, terminations, truncations, infos) -> None:
+        """The attempts rule: learner episodes that succeeded in this step, and those that ended
+        without success."""
+        monitor, target = self._monitor, self._monitor.task.target
+        winners, failed = [], 0
+        for agent, number in list(self._numbers.items()):
+            info = infos.get(agent, {})
+            if monitor._agent_succeeded(info, target):
+                winners.append(number)
+            elif terminations.get(agent) or truncations.get(agent):
+                failed += 1
+            if terminations.get(agent) or truncations.get(agent):
+                del self._numbers[agent]
+        monitor._end_agent_episodes(failed, winners)
 
     def _record_race_ends(self, outcomes: RaceOutcomes, terminations, truncations, infos) -> None:
         self._race_steps += 1

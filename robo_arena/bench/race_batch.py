@@ -5,12 +5,16 @@
 (the method's ``choices`` validated as for ``make_env``) and runs ``n_races`` of its races
 side by side in one :class:`~robo_arena.envs.race.simulation.RaceSimulation`
 (``n_races=...``). A method drives the batch through the simulation's own interface
-(``reset``, ``reset_races``, ``retire_races``, ``step``, ``observe`` and the per-car arrays),
-as :class:`baselines.ppo.RaceVecEnv` does; every state-changing call goes through the
-monitor, which reads its charges from the simulation itself, never from the method:
+(``reset``, ``reset_races``, ``reset_cars``, ``retire_races``, ``step``, ``observe`` and the
+per-car arrays), as :class:`baselines.ppo.RaceVecEnv` does; every state-changing call goes
+through the monitor, which reads its charges from the simulation itself, never from the method:
 
 * a race's first control step after ``reset`` or ``reset_races`` starts an episode (a race
   that is reset and retired before it steps is none);
+* for the attempts rule (:mod:`robo_arena.bench.attempts`), a car's episode starts at its first
+  control step after a reset of its race or of the car (``reset_cars``), numbered in car order
+  among the cars starting in that step; it ends without success when the car crashes, or when
+  it is reset or retired while still racing (a truncation, a stall);
 * each step charges one environment step per race with a car that acted, one agent-step per
   car that acted, and the task's cost (``cars_destroyed``: the cars destroyed in the step);
 * the success measure (``clean_laps``) is the most clean laps of any car that acted.
@@ -54,6 +58,9 @@ class MonitoredRaceBatch:
         self._sim = RaceSimulation(self.env.config, n_races=n_races)
         self._destroyed_cost = task.cost == "cars_destroyed"
         self._pending = np.zeros(n_races, bool)  # reset, not yet stepped: its episode starts at its first step
+        n = n_races * self.env.config.n_cars
+        self._car_pending = np.zeros(n, bool)  # car reset, not yet stepped
+        self._number = np.full(n, -1, np.int64)  # number of each car's running episode, -1: none
 
     def __getattr__(self, name):
         if name.startswith("_"):
@@ -68,17 +75,43 @@ class MonitoredRaceBatch:
         finally:
             monitor._account_calls()
 
+    def _abandon(self, cars: np.ndarray) -> None:
+        """``cars`` (a mask) leave their episodes before these ended: each running one failed."""
+        running = cars & (self._number >= 0)
+        self._monitor._end_agent_episodes(int(running.sum()))
+        self._number[running] = -1
+
+    def _race_cars(self, races) -> np.ndarray:
+        return np.isin(self._sim.race, np.asarray(races, np.intp))
+
     def reset(self, rng: np.random.Generator) -> None:
         self._call(self._sim.reset, rng)
+        self._abandon(np.ones(self._sim.n, bool))
         self._pending[:] = True
+        self._car_pending[:] = True
 
     def reset_races(self, races, rng: np.random.Generator) -> None:
         self._call(self._sim.reset_races, races, rng)
+        cars = self._race_cars(races)
+        self._abandon(cars)
         self._pending[np.asarray(races, np.intp)] = True
+        self._car_pending[cars] = True
+
+    def reset_cars(self, cars, rng: np.random.Generator) -> None:
+        """Restart single cars (ghost cars only, see ``RaceSimulation.reset_cars``); a car's
+        new episode starts at its next control step."""
+        self._call(self._sim.reset_cars, cars, rng)
+        mask = np.zeros(self._sim.n, bool)
+        mask[np.asarray(cars, np.intp)] = True
+        self._abandon(mask)
+        self._car_pending[mask] = True
 
     def retire_races(self, races) -> None:
         self._sim.retire_races(races)  # no physics: the cars stop where they are
+        cars = self._race_cars(races)
+        self._abandon(cars)
         self._pending[np.asarray(races, np.intp)] = False
+        self._car_pending[cars] = False
 
     def step(self, controls: np.ndarray):
         sim = self._sim
@@ -91,7 +124,25 @@ class MonitoredRaceBatch:
         monitor = self._monitor
         if started:
             monitor._count_episodes(started)
-        cost = int((events.crashed & acting).sum()) if self._destroyed_cost else 0
+        destroyed = int((events.crashed & acting).sum())
+        self._count_car_episodes(acting, events)
+        cost = destroyed if self._destroyed_cost else 0
         progress = float(sim.clean_laps[acting].max(initial=0))
-        monitor._count_steps(int(racing.sum()), int(acting.sum()), cost, progress)
+        n_acting = int(acting.sum())
+        monitor._count_steps(int(racing.sum()), n_acting, cost, progress, n_acting, destroyed)
         return events
+
+    def _count_car_episodes(self, acting: np.ndarray, events) -> None:
+        """The attempts rule: number the cars whose episode starts in this step (car order),
+        then the ones that succeeded and the ones that crashed."""
+        monitor, sim = self._monitor, self._sim
+        starting = np.flatnonzero(acting & self._car_pending)
+        self._car_pending[starting] = False
+        if starting.size:
+            self._number[starting] = np.asarray(monitor._start_agent_episodes(int(starting.size)))
+        running = acting & (self._number >= 0)
+        won = running & (sim.clean_laps >= monitor.task.target)
+        ended = running & (events.crashed | events.finished)
+        failed = ended & ~won
+        monitor._end_agent_episodes(int(failed.sum()), self._number[won].tolist())
+        self._number[ended] = -1

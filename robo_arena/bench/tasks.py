@@ -31,6 +31,10 @@ class Task:
       :data:`robo_arena.bench.monitor.SUCCESS_CRITERIA`) and ``target`` its threshold.
     * ``budget``: the default training budget in agent-steps (environment steps summed over
       agents); training stops when it is spent or on success.
+    * ``cost_rule``: ``"v0"`` (every task published so far): ``cost`` is charged as the task
+      defines it, and every agent's steps count as agent-steps; ``"attempts"``: the cost is
+      the attempts rule (:mod:`robo_arena.bench.attempts`, ``docs/tasks/cost.md``) and only the
+      learner's agent-steps count. Every run records both figures either way.
     """
 
     id: str
@@ -50,6 +54,7 @@ class Task:
     ``epochs`` (evaluation episodes), ``seed`` (first evaluation seed) and ``function``
     (``"module:function"`` taking ``(task, controller, epochs, seed)`` and returning the score
     compared with ``target``). Evaluation episodes are not charged."""
+    cost_rule: str = "v0"
 
     def make_env(self, **choices):
         """The task's environment with a method's (validated) choices of tunable arguments
@@ -69,6 +74,9 @@ class Task:
                 )
         module = importlib.import_module(self.env_module)
         return module.parallel_env(**{**self.env_kwargs, **choices})
+
+
+COST_RULES = ("v0", "attempts")
 
 
 def _frozen(mapping: dict) -> Mapping:

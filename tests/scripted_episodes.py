@@ -34,13 +34,18 @@ def lap(obs: np.ndarray) -> np.ndarray:
     return BBR.act(obs[None])[0]  # one clean lap: the success
 
 
+def crawl(obs: np.ndarray) -> np.ndarray:
+    action = BBR.act(obs[None])[0]
+    return np.array([action[0], min(action[1], 0.03), action[2]])  # on the track, too slow to lap in time
+
+
 # policy i drives the i-th episode to start; later episodes crash
 SCRIPT = (crash, park, crash, crash, park, crash, lap)
 WINNER = SCRIPT.index(lap)
 
 
-def policy(number: int):
-    return SCRIPT[number] if number < len(SCRIPT) else crash
+def policy(number: int, script=SCRIPT):
+    return script[number] if number < len(script) else crash
 
 
 def scripted_task(**env_kwargs):
@@ -50,7 +55,7 @@ def scripted_task(**env_kwargs):
                                env_kwargs={**task.env_kwargs, "max_steps": MAX_STEPS, **env_kwargs})
 
 
-def run_envs(task, n_cars: int) -> dict:
+def run_envs(task, n_cars: int, script=SCRIPT) -> dict:
     """Races of ``n_cars`` in one monitored race_v0, the whole race restarted when it ends."""
     monitor = LearningCostMonitor(task, budget=10**7)
     env = monitor.make_env(n_cars=n_cars, **CHOICES)
@@ -58,7 +63,7 @@ def run_envs(task, n_cars: int) -> dict:
     try:
         while True:
             observations, _ = env.reset(seed=started)
-            drivers = {agent: policy(started + slot) for slot, agent in enumerate(env.agents)}
+            drivers = {agent: policy(started + slot, script) for slot, agent in enumerate(env.agents)}
             started += n_cars
             while env.agents:
                 observations, *_ = env.step({agent: drivers[agent](observations[agent]) for agent in env.agents})
@@ -66,7 +71,7 @@ def run_envs(task, n_cars: int) -> dict:
         return monitor.summary()
 
 
-def run_batch(task, n_races: int, n_cars: int, restart: str) -> dict:
+def run_batch(task, n_races: int, n_cars: int, restart: str, script=SCRIPT) -> dict:
     """``n_races`` races of ``n_cars`` in one monitored batch; ``restart="race"``: a race
     restarts when all its cars have ended, ``"car"``: each car restarts as soon as it ends
     (``reset_cars``). A car still racing at the time limit is truncated: reset."""
@@ -79,7 +84,7 @@ def run_batch(task, n_races: int, n_cars: int, restart: str) -> dict:
     def assign(cars) -> None:  # the cars whose episode starts at the next step, in car order
         nonlocal started
         for car in cars:
-            drivers[car] = policy(started)
+            drivers[car] = policy(started, script)
             started += 1
 
     batch.reset(rng)
@@ -91,7 +96,7 @@ def run_batch(task, n_races: int, n_cars: int, restart: str) -> dict:
             for car in np.flatnonzero(batch.alive):
                 controls[car, :3] = drivers[car](observations[car])
             batch.step(controls)
-            ended = ~batch.alive | (batch.car_steps >= MAX_STEPS)
+            ended = ~batch.alive | (batch.car_steps >= MAX_STEPS)  # crashed, finished, stalled or timed out
             if restart == "car":
                 cars = np.flatnonzero(ended)
                 if cars.size:

@@ -250,7 +250,7 @@ class RaceVecEnv(VecEnv):
         observations = sim.observe(None if self.restart == "car" else cars)  # parked cars are not sensed
         car_terminated = events.crashed[cars] | events.finished[cars]
         clock = sim.car_steps[cars] if self.restart == "car" else sim.race_steps[sim.race[cars]]
-        car_truncated = ~car_terminated & (clock >= self.config.max_steps)
+        car_truncated = ~car_terminated & ((clock >= self.config.max_steps) | events.stalled[cars])  # stall rule
         rewards = np.zeros(self.num_envs)
         rewards[step_live] = events.reward[cars]
         self._ep_return += rewards

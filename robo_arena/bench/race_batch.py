@@ -13,8 +13,9 @@ through the monitor, which reads its charges from the simulation itself, never f
   that is reset and retired before it steps is none);
 * for the attempts rule (:mod:`robo_arena.bench.attempts`), a car's episode starts at its first
   control step after a reset of its race or of the car (``reset_cars``), numbered in car order
-  among the cars starting in that step; it ends without success when the car crashes, or when
-  it is reset or retired while still racing (a truncation, a stall);
+  among the cars starting in that step; it ends without success when the car crashes or
+  stalls (the race's ``stall_distance`` rule), or when it is reset or retired while still
+  racing (a truncation);
 * each step charges one environment step per race with a car that acted, one agent-step per
   car that acted, and the task's cost (``cars_destroyed``: the cars destroyed in the step);
 * the success measure (``clean_laps``) is the most clean laps of any car that acted.
@@ -142,7 +143,7 @@ class MonitoredRaceBatch:
             self._number[starting] = np.asarray(monitor._start_agent_episodes(int(starting.size)))
         running = acting & (self._number >= 0)
         won = running & (sim.clean_laps >= monitor.task.target)
-        ended = running & (events.crashed | events.finished)
+        ended = running & (events.crashed | events.finished | events.stalled)
         failed = ended & ~won
         monitor._end_agent_episodes(int(failed.sum()), self._number[won].tolist())
         self._number[ended] = -1

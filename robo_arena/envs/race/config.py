@@ -39,6 +39,8 @@ class RaceConfig:
     crash_penalty: float = 10.0
     kth_ratio: float = 0.1
     kth_safe_distance: float = 2.5
+    stall_distance: float | None = None
+    stall_seconds: float = 5.0
     render_mode: str | None = None
 
     def __post_init__(self) -> None:
@@ -67,6 +69,12 @@ class RaceConfig:
         check_number("crash_penalty", self.crash_penalty, 0.0)
         check_number("kth_ratio", self.kth_ratio, 0.0)
         check_number("kth_safe_distance", self.kth_safe_distance, 0.0)
+        if self.stall_distance is not None:
+            check_number("stall_distance", self.stall_distance, 0.0, low_inclusive=False)
+        check_number("stall_seconds", self.stall_seconds, 0.0, low_inclusive=False)
+        if self.stall_distance is not None and self.stall_seconds * self.control_hz < 1:
+            raise ValueError(f"stall_seconds={self.stall_seconds!r} is shorter than one control step "
+                             f"(1 / control_hz = {1 / self.control_hz:g} s)")
         if self.render_mode not in RENDER_MODES:
             raise ValueError(
                 f"render_mode={self.render_mode!r} is not allowed; choose one of {RENDER_MODES}"

@@ -79,6 +79,12 @@ class RaceEnv(SimulationEnv):
     per N s of impulse; a 10 m/s head-on wall hit is about 600) and the car is removed at
     ``max_damage`` (10000). It also terminates, with ``info["finished"] = True``, after
     ``max_laps`` laps. All remaining agents are *truncated* after ``max_steps`` steps.
+    With ``stall_distance=d`` (metres; default None: off) a car that gains less than ``d`` m
+    along the centreline in ``stall_seconds`` (5 s; checked every ``stall_seconds`` of the car's
+    own clock) is *truncated* with ``info["stalled"] = True``: like the time limit, the stall
+    rule cuts an episode whose state is not terminal (the car could still drive on), so a
+    learner should bootstrap from it as from a time limit. The key ``stalled`` is in the
+    infos only when the rule is on.
     A retired car leaves the race: it stops where it is and no longer collides or is sensed.
 
     Laps: progress is measured along the centreline; a lap counts only when the car crosses
@@ -100,7 +106,8 @@ class RaceEnv(SimulationEnv):
     ``car_collisions`` (True), ``max_damage`` (10000), ``max_laps`` (3), ``max_steps`` (3000),
     ``start`` ("grid", "spread"), ``reward`` ("progress", "kth"), ``control_hz`` (20),
     ``progress_scale``, ``crash_penalty``, ``kth_ratio``, ``kth_safe_distance``,
-    ``render_mode`` (None, "human", "rgb_array"). Agents are ``car_0`` ... ``car_{n-1}``.
+    ``stall_distance`` (None), ``stall_seconds`` (5), ``render_mode`` (None, "human",
+    "rgb_array"). Agents are ``car_0`` ... ``car_{n-1}``.
 
     >>> from robo_arena import race_v0
     >>> env = race_v0.parallel_env(n_cars=2)
@@ -169,12 +176,13 @@ class RaceEnv(SimulationEnv):
         truncate_all = sim.steps >= self.config.max_steps
         reward = events.reward.tolist()
         ended = (sim.crashed | sim.finished).tolist()
+        stalled = sim.stalled.tolist()
         obs = {agent: observations[i] for agent, i in zip(stepping, rows)}
         rewards = {agent: reward[i] for agent, i in zip(stepping, rows)}
         terminations = {agent: ended[i] for agent, i in zip(stepping, rows)}
-        truncations = {agent: truncate_all and not ended[i] for agent, i in zip(stepping, rows)}
+        truncations = {agent: (truncate_all or stalled[i]) and not ended[i] for agent, i in zip(stepping, rows)}
         infos = self._infos(stepping)
-        self.agents = [agent for agent, i in zip(stepping, rows) if not (ended[i] or truncate_all)]
+        self.agents = [agent for agent, i in zip(stepping, rows) if not (ended[i] or stalled[i] or truncate_all)]
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
@@ -223,6 +231,7 @@ def car_infos(sim: RaceSimulation, rows: list[int]) -> list[dict]:
         sim.race_positions(index).tolist(),
     )
     infos = []
+    stall_rule = sim.config.stall_distance is not None
     for i, lap, clean, distance, race_distance, damage, crashed, finished, position in columns:
         infos.append({
             "lap": lap,
@@ -235,4 +244,6 @@ def car_infos(sim: RaceSimulation, rows: list[int]) -> list[dict]:
             "finished": finished,
             "race_position": position,
         })
+        if stall_rule:
+            infos[-1]["stalled"] = bool(sim.stalled[i])
     return infos

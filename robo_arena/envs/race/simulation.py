@@ -71,6 +71,7 @@ class StepEvents:
     crashed: np.ndarray  # bool, destroyed during this step
     finished: np.ndarray  # bool, completed max_laps during this step
     contact: np.ndarray  # bool, touched a wall or a car during this step
+    stalled: np.ndarray  # bool, ended by the stall rule during this step (RaceConfig.stall_distance)
 
 
 class RaceSimulation:
@@ -120,6 +121,8 @@ class RaceSimulation:
         self.alive = np.ones(n, bool)  # still racing
         self.crashed = np.zeros(n, bool)
         self.finished = np.zeros(n, bool)
+        self.stalled = np.zeros(n, bool)
+        self.stall_mark = np.zeros(n)  # distance at the car's last stall check
         self.damage = np.zeros(n)
         self.lap = np.zeros(n, np.int64)
         self.clean_laps = np.zeros(n, np.int64)
@@ -204,6 +207,8 @@ class RaceSimulation:
         self.alive[cars] = True
         self.crashed[cars] = False
         self.finished[cars] = False
+        self.stalled[cars] = False
+        self.stall_mark[cars] = 0.0
         self.damage[cars] = 0.0
         self.lap[cars] = 0
         self.clean_laps[cars] = 0
@@ -359,8 +364,28 @@ class RaceSimulation:
         self.car_steps += 1
         self._read_state()
         finished_now = self._update_progress(alive_before & ~crashed_now, contact_now)
+        stalled_now = self._apply_stall_rule()
         reward = self._reward(alive_before, crashed_now)
-        return StepEvents(reward, crashed_now, finished_now, contact_now)
+        return StepEvents(reward, crashed_now, finished_now, contact_now, stalled_now)
+
+    def _apply_stall_rule(self) -> np.ndarray:
+        """Retire the racing cars that gained less than ``stall_distance`` m along the
+        centreline in their last ``stall_seconds`` (checked every ``stall_seconds`` of each
+        car's own clock, from its start); off when ``stall_distance`` is None."""
+        config = self.config
+        stalled_now = np.zeros(self.n, bool)
+        if config.stall_distance is None:
+            return stalled_now
+        period = max(1, round(config.stall_seconds * config.control_hz))
+        check = self.alive & (self.car_steps % period == 0)
+        if check.any():
+            distance = self.distance()
+            stalled_now = check & (distance - self.stall_mark < config.stall_distance)
+            self.stall_mark[check] = distance[check]
+            if stalled_now.any():
+                self.stalled |= stalled_now
+                self._retire(stalled_now)
+        return stalled_now
 
     def _handle_contacts(self) -> np.ndarray:
         """Mark the cars that touched something in the last physics step; add damage."""

@@ -23,7 +23,7 @@ score the metres they drive to reach the pole car's start.
   ``circuit``, see ``docs/baselines/evolution.md``).
 * ``ga-seed004`` (hunt-v0): seed 004's GA evolving the predator's recurrent network against the
   BBR prey (a population of 20 instead of 100, 2 epochs per genome instead of 4, to fit a
-  laptop budget); its best genome is what the monitor evaluates. On ``evade-v0`` the same GA
+  laptop budget); the generation's re-scored elite (below) is what the monitor evaluates. On ``evade-v0`` the same GA
   evolves the prey against the BBR predator. ``ga-seed004-light``: with the 8 ambient-light
   inputs (seed 004's setup B); ``ga-seed004-modular``: the modular network with light inputs
   (setup C).
@@ -38,6 +38,14 @@ score the metres they drive to reach the pole car's start.
 * ``coevolution-seed004`` (hunt-v0, evade-v0): seed 004's co-evolution of both sides (depth-1
   hall of fame); every epoch of either population is charged, the task's side's latest
   champion is evaluated.
+
+The controller the GA methods on tasks judged by evaluation (``ga-seed004*``, ``ga-seed002``,
+``ga-seed001-*``) offer to the monitor is the current generation's elite, re-scored: after each
+generation its :data:`RESCORE_CANDIDATES` best genomes by their one (noisy) score each play
+:data:`RESCORE_EPISODES` more monitored, charged training episodes (per reset option; fresh
+seeds from a generator of their own, so the GA's own draws are those it made without them),
+and the one with the best mean re-score is offered until the next generation's. A genome that
+was lucky once is not offered for ever after: the offer follows the population.
 """
 
 from __future__ import annotations
@@ -60,6 +68,18 @@ from baselines.evolution import GA, RankGA
 
 STALL_STEPS = 100  # control steps (5 s) ...
 STALL_DISTANCE = 1.0  # ... in which some car must gain this many metres
+
+RESCORE_CANDIDATES = 3  # a generation's best genomes by their one score ...
+RESCORE_EPISODES = 3  # ... re-scored on this many more training episodes each; the best mean is offered
+
+
+def rescored_elite(genomes: np.ndarray, fitness: np.ndarray, rescore) -> np.ndarray:
+    """The genome to offer after a generation: of its :data:`RESCORE_CANDIDATES` best by
+    ``fitness`` (ties: the earlier), the one whose ``rescore(genome)`` (its mean score over
+    :data:`RESCORE_EPISODES` more training episodes) is best (ties: the better ranked)."""
+    order = np.argsort(-np.asarray(fitness, float), kind="stable")[:RESCORE_CANDIDATES]
+    means = [float(rescore(genomes[i])) for i in order]
+    return np.array(genomes[order[int(np.argmax(means))]], float)
 
 
 @dataclass(frozen=True)
@@ -188,7 +208,8 @@ class GenomeRobot:
 
     def __init__(self, network, genome: np.ndarray):
         self.network = network
-        self.params = network.from_genomes(np.asarray(genome, float)[None])
+        self.genome = np.asarray(genome, float)
+        self.params = network.from_genomes(self.genome[None])
         self.state = None
 
     def reset(self, n: int) -> None:
@@ -219,8 +240,8 @@ class HuntGAMethod:
     """Seed 004's GA (elites x mutants, scaled to ``population``) evolving one side's recurrent
     network (Eq. 1-3) against the other side's BBR: the predator on hunt-v0, the prey on evade-v0
     (``task.extra["role"]``). Each genome plays ``epochs`` monitored epochs with switched starts
-    and scores its side's mean Eq. 4 fitness; the best genome so far is offered to the monitor's
-    evaluations."""
+    and scores its side's mean Eq. 4 fitness; the generation's re-scored elite
+    (:func:`rescored_elite`) is offered to the monitor's evaluations."""
 
     def __init__(self, population: int = 20, epochs: int = 2, network: str = "recurrent",
                  light_sensors: bool = False, name: str = "ga-seed004"):
@@ -243,22 +264,27 @@ class HuntGAMethod:
         rng = np.random.default_rng(seed)
         elites = max(1, self.population // 20)
         algorithm = GA.preset("seed004", network.n_params, rng, pop_size=self.population, n_elite=elites)
-        best = {"genome": np.zeros(network.n_params)}
-        monitor.register_controller(lambda: GenomeRobot(network, best["genome"]))
+        offered = {"genome": np.zeros(network.n_params)}
+        monitor.register_controller(lambda: GenomeRobot(network, offered["genome"]))
+        side = 0 if role == "predator" else 1
+        rescore_rng = np.random.default_rng([seed, 1])  # re-score seeds: not the GA's draws
+
+        def pairing(genome):
+            if role == "predator":
+                return TeamPolicy(GenomeRobot(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
+            return TeamPolicy(PredatorBBR(config.rod_fov, config.light_sensors), GenomeRobot(network, genome))
+
         epoch = 0
         while True:
             genomes = algorithm.ask()
             fitness = np.zeros(len(genomes))
             for i, genome in enumerate(genomes):
-                if role == "predator":
-                    policy = TeamPolicy(GenomeRobot(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
-                else:
-                    policy = TeamPolicy(PredatorBBR(config.rod_fov, config.light_sensors), GenomeRobot(network, genome))
-                scores = _play_pairing(env, policy, rng, epoch, self.epochs)
+                scores = _play_pairing(env, pairing(genome), rng, epoch, self.epochs)
                 epoch += self.epochs
-                fitness[i] = scores[0 if role == "predator" else 1]
+                fitness[i] = scores[side]
             algorithm.tell(fitness)
-            best["genome"] = algorithm.best_genome.copy()
+            offered["genome"] = rescored_elite(
+                genomes, fitness, lambda g: _play_pairing(env, pairing(g), rescore_rng, 0, RESCORE_EPISODES)[side])
 
 
 def ga_seed004() -> HuntGAMethod:
@@ -331,7 +357,8 @@ class GenomeDriver:
 
     def __init__(self, network, genome: np.ndarray, adapter, rng_seed: int = 0):
         self.network = network
-        self.params = network.from_genomes(np.asarray(genome, float)[None])
+        self.genome = np.asarray(genome, float)
+        self.params = network.from_genomes(self.genome[None])
         self.adapter = adapter
         self.rng_seed = rng_seed
         self.state = None
@@ -352,7 +379,8 @@ class GenomeDriver:
 class EpisodeGAMethod:
     """A GA on a single-robot task: every genome plays ``len(options)`` monitored episodes (one
     per reset option, on fresh seeds) and scores the sum of its ``reward="fitness"`` returns; the
-    best genome of the last generation is offered to the monitor's evaluations."""
+    generation's re-scored elite (:func:`rescored_elite`: its mean score over more rounds of
+    ``len(options)`` episodes) is offered to the monitor's evaluations."""
 
     def __init__(self, name: str, preset: str, make_network, adapter, env_choices: dict, options=(None,),
                  **overrides):
@@ -369,17 +397,20 @@ class EpisodeGAMethod:
         network = self.make_network()
         rng = np.random.default_rng(seed)
         algorithm = GA.preset(self.preset, network.n_params, rng, **self.overrides)
-        best = {"genome": np.zeros(network.n_params)}  # offered until the first generation is told
-        monitor.register_controller(lambda: GenomeDriver(network, best["genome"], self.adapter))
+        offered = {"genome": np.zeros(network.n_params)}  # offered until the first generation is told
+        monitor.register_controller(lambda: GenomeDriver(network, offered["genome"], self.adapter))
+        rescore_rng = np.random.default_rng([seed, 1])  # re-score seeds: not the GA's draws
+
+        def score(genome, generator) -> float:
+            driver = GenomeDriver(network, genome, self.adapter)
+            return sum(self._episode(env, driver, int(generator.integers(2**31)), option) for option in self.options)
+
         while True:
             genomes = algorithm.ask()
-            fitness = np.zeros(len(genomes))
-            for i, genome in enumerate(genomes):
-                driver = GenomeDriver(network, genome, self.adapter)
-                for option in self.options:
-                    fitness[i] += self._episode(env, driver, int(rng.integers(2**31)), option)
+            fitness = np.array([score(genome, rng) for genome in genomes])
             algorithm.tell(fitness)
-            best["genome"] = algorithm.best_genome.copy()
+            offered["genome"] = rescored_elite(
+                genomes, fitness, lambda g: np.mean([score(g, rescore_rng) for _ in range(RESCORE_EPISODES)]))
 
     @staticmethod
     def _episode(env, driver: GenomeDriver, seed: int, options) -> float:

@@ -94,6 +94,15 @@ def run_one(spec: RunSpec) -> dict:
         "curve": record["curve"],
         "evaluations": record["evaluations"],
         "bypassed": record["bypassed"],
+        # every axis (robo_arena.bench.monitor): the attempts rule's figure beside the task's cost
+        "cost_rule": record["cost_rule"],
+        "attempts": record["attempts"],
+        "cars_destroyed": record["cars_destroyed"],
+        "learner_agent_steps": record["learner_agent_steps"],
+        "cpu_time": record["cpu_time_at_success"] if record["solved"] else record["cpu_time"],
+        "validation_score": record["validation_score"],
+        "test_score": record["test_score"],
+        "score": record["score"],
         **({"race": record["race"]} if record["race"] is not None else {}),
         "python": platform.python_version(),
     }

@@ -18,6 +18,16 @@ controller (offered through :meth:`LearningCostMonitor.register_controller`) eve
 training episodes on fixed evaluation episodes in environments of the harness's own, which
 are reported but not charged.
 
+Validation and test seeds: the evaluation seeds (``evaluation["seed"]`` on) are validation
+seeds, which judge success during training. Once a validation score reaches the target, the
+same controller is played once on the task's held-out test seeds (``evaluation["test_seed"]``
+on, ``test_epochs`` of them), which no method may ever reset a training environment with
+(:class:`MonitoredEnv` raises :class:`~robo_arena.errors.UserError`); both scores are recorded.
+A task with cost_rule ``"attempts"`` reports the test score as the run's ``score`` and is
+solved only if it reaches the target too (else it stops with reason ``"test_failed"``); a
+``"v0"`` task is solved by its validation score as it always was, and records the test score
+beside it.
+
 Training ends when the task is solved or the budget (in agent-steps) is spent: the step
 (or, for evaluations, the reset) that solves it or spends the budget raises
 :class:`TrainingStopped` after it has been counted, and so does every later call on any of
@@ -53,6 +63,7 @@ from pettingzoo.utils import BaseParallelWrapper
 
 from robo_arena.bench.attempts import AttemptLedger
 from robo_arena.bench.tasks import COST_RULES, Task, check_budget
+from robo_arena.errors import UserError
 from robo_arena.sim.parallel_env import simulation_calls
 
 if TYPE_CHECKING:
@@ -146,6 +157,7 @@ class CostRecord:
     cpu_time_at_success: float | None = None
     validation_score: float | None = None  # tasks judged by evaluation: the score that reached the target
     test_score: float | None = None  # the same controller once on the held-out test seeds
+    score: float | None = None  # the run's reported score: the test score (cost_rule "attempts") or best_progress
 
 
 class RaceOutcomes:
@@ -203,6 +215,9 @@ class LearningCostMonitor:
         self._calls_seen = simulation_calls()  # every env call up to here is accounted for
         self.env_choices: dict = {}  # the tunable arguments of the method's latest environment
         self.race_outcomes = RaceOutcomes() if task.success == "finished" else None
+        evaluation = task.evaluation or {}
+        self.test_seeds = range(0) if "test_seed" not in evaluation else range(
+            evaluation["test_seed"], evaluation["test_seed"] + evaluation.get("test_epochs", evaluation["epochs"]))
 
     # ------------------------------------------------------------ for methods
     def make_env(self, **choices) -> "MonitoredEnv":
@@ -277,6 +292,15 @@ class LearningCostMonitor:
         """The calls made so far (by a monitored env or an evaluation) are the monitor's own."""
         self._calls_seen = simulation_calls()
 
+    def check_seed(self, seed) -> None:
+        """Refuse a training episode on one of the task's held-out test seeds."""
+        if seed is not None and not isinstance(seed, bool) and isinstance(seed, int) and seed in self.test_seeds:
+            raise UserError(
+                f"seed={seed!r} is one of task {self.task.id}'s held-out test seeds "
+                f"({self.test_seeds.start} to {self.test_seeds.stop - 1}); a method never plays them: "
+                "train on any other seed"
+            )
+
     def _on_reset(self) -> None:
         self._check_running()
         evaluation = self.task.evaluation
@@ -294,15 +318,25 @@ class LearningCostMonitor:
         # the evaluation episodes use the method's choices of the tunable arguments (its sensors,
         # its action type), everything else as the task fixes it
         task = dataclasses.replace(self.task, env_kwargs={**self.task.env_kwargs, **self.env_choices})
+        controller = self._controller_source()
         try:
-            score = float(evaluator(task)(task, self._controller_source(), spec["epochs"], spec["seed"]))
+            score = float(evaluator(task)(task, controller, spec["epochs"], spec["seed"]))
         finally:
             self._account_calls()
         record.evaluations.append((record.episodes, record.agent_steps, record.cost, score))
         record.best_progress = max(record.best_progress, score)
         record.wall_time = time.perf_counter() - self._started
-        if score >= self.task.target:
-            self._succeed()
+        if score < self.task.target:
+            return
+        record.validation_score = score
+        if self.test_seeds:
+            try:  # once, on the held-out test seeds
+                record.test_score = float(evaluator(task)(task, controller, len(self.test_seeds), self.test_seeds.start))
+            finally:
+                self._account_calls()
+        if self.charges_attempts and (record.test_score is None or record.test_score < self.task.target):
+            self._stop("test_failed")
+        self._succeed()
 
     def _succeed(self) -> None:
         record = self.record
@@ -324,6 +358,9 @@ class LearningCostMonitor:
         record.cpu_time = time.process_time() - self._cpu_started
         if self.charges_attempts:
             record.cost = record.attempts
+            record.score = record.test_score if self.task.evaluation else record.best_progress
+        else:
+            record.score = record.best_progress
 
     def _on_step(self, actions, terminations: dict, infos: dict, new_collisions: int = 0) -> None:
         learner_steps = sum(1 for agent in actions if self.is_learner(agent))
@@ -388,6 +425,7 @@ class MonitoredEnv(BaseParallelWrapper):
 
     def reset(self, seed=None, options=None):
         monitor = self._monitor
+        monitor.check_seed(seed)
         monitor._on_reset()
         self._abandon_race()
         monitor._end_agent_episodes(len(self._numbers))  # reset before their end: failed

@@ -51,7 +51,10 @@ class Task:
     extra: Mapping[str, Any] = field(default_factory=dict)
     evaluation: Mapping[str, Any] | None = None
     """For success judged by evaluation: ``every`` (training episodes between evaluations),
-    ``epochs`` (evaluation episodes), ``seed`` (first evaluation seed) and ``function``
+    ``epochs`` (evaluation episodes), ``seed`` (first evaluation seed: the validation seeds
+    that judge success during training), ``test_seed`` (first of the held-out test seeds,
+    ``test_epochs`` of them, default ``epochs``: played once, by the controller that reached the
+    target on the validation seeds; no training episode may use them) and ``function``
     (``"module:function"`` taking ``(task, controller, epochs, seed)`` and returning the score
     compared with ``target``). Evaluation episodes are not charged."""
     cost_rule: str = "v0"
@@ -176,7 +179,8 @@ HUNT_V0 = Task(
     target=0.8,
     budget=4_000_000,
     doc="docs/tasks/hunt-v0.md",
-    evaluation=_frozen(dict(every=20, epochs=40, seed=10_000, function="robo_arena.bench.evaluation:hunt_capture_rate")),
+    evaluation=_frozen(dict(every=20, epochs=40, seed=10_000, test_seed=110_000,
+                            function="robo_arena.bench.evaluation:hunt_capture_rate")),
     extra=_frozen(dict(role="predator", reference="BBR predator vs BBR prey: capture rate 0.75 on the evaluation epochs")),
 )
 
@@ -195,7 +199,8 @@ EVADE_V0 = Task(
     target=0.8,
     budget=4_000_000,
     doc="docs/tasks/evade-v0.md",
-    evaluation=_frozen(dict(every=20, epochs=40, seed=10_000, function="robo_arena.bench.evaluation:evade_escape_rate")),
+    evaluation=_frozen(dict(every=20, epochs=40, seed=10_000, test_seed=110_000,
+                            function="robo_arena.bench.evaluation:evade_escape_rate")),
     extra=_frozen(dict(role="prey", reference="BBR prey vs BBR predator: escape rate 0.25 on the evaluation epochs")),
 )
 
@@ -216,7 +221,8 @@ ROVER_ROUTE_V0 = Task(
     budget=15_000_000,  # seed 002's GA: 80 genomes x 100 generations x 2 beacon states x <= 940 steps
     doc="docs/tasks/rover-route-v0.md",
     evaluation=_frozen(
-        dict(every=160, epochs=10, seed=30_000, function="robo_arena.bench.evaluation:rover_route_success")
+        dict(every=160, epochs=10, seed=30_000, test_seed=130_000,
+             function="robo_arena.bench.evaluation:rover_route_success")
     ),
     extra=_frozen(dict(reference="seed 002 (Webots): the BBR took 3:12 (lit) and 3:27 (unlit) to the goal")),
 )
@@ -237,7 +243,8 @@ PHOTOTAXIS_V0 = Task(
     budget=1_200_000,  # seed 001's GA: 30 genotypes x 200 generations x 200 steps
     doc="docs/tasks/phototaxis-v0.md",
     evaluation=_frozen(
-        dict(every=30, epochs=20, seed=20_000, function="robo_arena.bench.evaluation:phototaxis_reach_rate")
+        dict(every=30, epochs=20, seed=20_000, test_seed=120_000,
+             function="robo_arena.bench.evaluation:phototaxis_reach_rate")
     ),
 )
 

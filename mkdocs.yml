@@ -36,6 +36,7 @@ nav:
       - evade-v0: tasks/evade-v0.md
       - rover-route-v0: tasks/rover-route-v0.md
       - phototaxis-v0: tasks/phototaxis-v0.md
+      - The attempts cost rule: tasks/cost.md
   - Baselines:
       - Neuro-evolution: baselines/evolution.md
       - Predator-prey co-evolution: baselines/coevolution.md

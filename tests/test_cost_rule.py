@@ -3,6 +3,8 @@ many episodes run at once nor on how a method restarts them."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from tests.scripted_episodes import WINNER, run_batch, run_envs, scripted_task
@@ -31,8 +33,6 @@ def test_charged_attempts_do_not_depend_on_parallelism_or_restarts(way):
 
 def test_a_v0_task_keeps_its_cost_and_gains_the_attempts_axis():
     """Under cost_rule "v0" the cost is still the cars destroyed; attempts is recorded beside it."""
-    import dataclasses
-
     v0 = dataclasses.replace(scripted_task(), cost_rule="v0")
     serial, parallel = run_envs(v0, n_cars=1), run_envs(v0, n_cars=16)
     assert serial["attempts"] == parallel["attempts"] == WINNER
@@ -46,3 +46,13 @@ def test_every_run_records_every_axis():
     assert record["cars_destroyed"] > 0 and record["env_steps"] > 0
     assert record["learner_agent_steps"] == record["agent_steps"] > record["env_steps"]  # 4 cars a step
     assert 0 < record["cpu_time"] and 0 < record["wall_time"]
+
+
+def test_an_unsolved_run_is_charged_every_episode_it_started():
+    """At the budget stop the cars still racing are truncated by it: charged too."""
+    from tests.scripted_episodes import park
+
+    task = scripted_task()
+    record = run_envs(dataclasses.replace(task, budget=4 * 1250), n_cars=4, script=(park,) * 8)
+    assert record["stop_reason"] == "budget" and not record["solved"]
+    assert record["agent_episodes"] == record["attempts"] == record["cost"] == 8  # 4 timed out, 4 cut by the stop

@@ -83,3 +83,10 @@ def test_a_v0_task_is_solved_by_validation_as_before_and_records_the_test_score(
     record = monitor.summary()
     assert record["solved"] and record["cost_at_success"] == 2 and record["best_progress"] == VALIDATION_SCORE
     assert record["test_score"] == TEST_SCORE
+
+
+def test_a_numpy_test_seed_is_refused_too():
+    task = get_task("hunt-v0")
+    env = LearningCostMonitor(task).make_env()
+    with pytest.raises(UserError, match="held-out test seeds"):
+        env.reset(seed=np.int64(task.evaluation["test_seed"] + 1))

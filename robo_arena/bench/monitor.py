@@ -59,6 +59,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING
 
+import numpy as np
 from pettingzoo.utils import BaseParallelWrapper
 
 from robo_arena.bench.attempts import AttemptLedger
@@ -206,6 +207,7 @@ class LearningCostMonitor:
         self.learner_prefix = f"{role}_" if role else ""  # the learner's agents' names start with it
         self.ledger = AttemptLedger()
         self._winner: int | None = None  # number of the episode that succeeded
+        self._settled = False  # the attempts figure is final (training stopped)
         self.record = CostRecord(cost_rule=task.cost_rule)
         self._started = time.perf_counter()
         self._cpu_started = time.process_time()
@@ -294,7 +296,7 @@ class LearningCostMonitor:
 
     def check_seed(self, seed) -> None:
         """Refuse a training episode on one of the task's held-out test seeds."""
-        if seed is not None and not isinstance(seed, bool) and isinstance(seed, int) and seed in self.test_seeds:
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and int(seed) in self.test_seeds:
             raise UserError(
                 f"seed={seed!r} is one of task {self.task.id}'s held-out test seeds "
                 f"({self.test_seeds.start} to {self.test_seeds.stop - 1}); a method never plays them: "
@@ -354,6 +356,7 @@ class LearningCostMonitor:
         """The attempts rule's figure, now that training stops (every episode still running is
         truncated by the stop)."""
         record = self.record
+        self._settled = True
         record.attempts = self.ledger.charged(self._winner if record.solved else None)
         record.cpu_time = time.process_time() - self._cpu_started
         if self.charges_attempts:
@@ -406,7 +409,8 @@ class LearningCostMonitor:
             self.record.stop_reason = "bypassed"
         if not self.stopped:
             self.record.wall_time = time.perf_counter() - self._started
-            self.record.cpu_time = time.process_time() - self._cpu_started
+        if not self._settled:  # the method returned by itself: its running episodes end here
+            self._settle_attempts()
         if self.race_outcomes is not None:
             self.record.race = self.race_outcomes.as_dict()
         return asdict(self.record)

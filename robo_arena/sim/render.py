@@ -18,6 +18,7 @@ is ever opened and no display is needed.  ``"human"`` mode opens a window
 lazily on the first ``finish()``, pumps events, keeps ``fps`` with a
 ``pygame.time.Clock`` and blits the off-screen surface onto it.
 Per frame: ``begin()``, draw calls, then ``finish()``; ``close()`` at the end.
+A pickled or copied renderer gets a new off-screen surface (and no window until it draws).
 """
 from __future__ import annotations
 
@@ -113,6 +114,21 @@ class Renderer:
         self._window = self._clock = None
         self._fonts: dict = {}
         self._fonts_ok: bool | None = None
+
+    def __getstate__(self) -> dict:
+        # pygame objects (module, surfaces, window, clock, fonts) neither pickle nor copy; a copy
+        # gets a fresh surface and opens its own window, and every frame is drawn anew by begin().
+        skip = ("_pg", "surface", "_window", "_clock", "_fonts", "_fonts_ok")
+        return {k: v for k, v in self.__dict__.items() if k not in skip}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._pg = _import_pygame()
+        self.surface = self._pg.Surface((self.width, self.height))
+        self.surface.fill(self.background)
+        self._window = self._clock = None
+        self._fonts = {}
+        self._fonts_ok = None
 
     # ------------------------------------------------------------ transforms
     def world_to_pixels(self, points) -> np.ndarray:

@@ -141,18 +141,24 @@ class BodyStates:
 
     With a list of spaces (and a list of their dynamic body counts), the rows are the first
     space's dynamic bodies, then the second's, and so on; a read is still one buffer.
+
+    Pickling and copying keep the spaces and counts; the batch buffers are made anew.
     """
 
     def __init__(self, space: pymunk.Space | list[pymunk.Space], n_dynamic: int | list[int]):
         self.spaces = [space] if isinstance(space, pymunk.Space) else list(space)
-        counts = [n_dynamic] if isinstance(space, pymunk.Space) else [int(n) for n in n_dynamic]
-        if len(counts) != len(self.spaces):
-            raise ValueError(f"BodyStates: {len(self.spaces)} spaces but {len(counts)} dynamic body counts")
-        self.n_dynamic = sum(counts)
+        self._counts = [n_dynamic] if isinstance(space, pymunk.Space) else [int(n) for n in n_dynamic]
+        if len(self._counts) != len(self.spaces):
+            raise ValueError(f"BodyStates: {len(self.spaces)} spaces but {len(self._counts)} dynamic body counts")
+        self.n_dynamic = sum(self._counts)
+        self._build_buffers()
+
+    def _build_buffers(self) -> None:
+        """Make the batch buffers (cffi objects, which neither pickle nor copy) for the spaces."""
         self._read_buffer = pymunk.batch.Buffer()
         self._writes: list[tuple[pymunk.Space, pymunk.batch.Buffer, np.ndarray, int, int]] = []
         dynamic_rows, row = [], 0
-        for space, count in zip(self.spaces, counts):
+        for space, count in zip(self.spaces, self._counts):
             # The bodies the batch API visits in this space (its static body only if it holds
             # shapes): the rows it adds to a read, and the records a write must hold.
             self._read_buffer.clear()
@@ -167,7 +173,21 @@ class BodyStates:
             row += n_visited
         self._dynamic_rows = np.asarray(dynamic_rows, dtype=np.intp)  # rows of a read's buffer
 
+    def __getstate__(self) -> dict:
+        # The buffers are rebuilt on first use after unpickling: the spaces may still be being
+        # unpickled (their bodies not yet added) when this object's state is set.
+        return {"spaces": self.spaces, "_counts": self._counts, "n_dynamic": self.n_dynamic}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._read_buffer = None
+
+    def _ensure_buffers(self) -> None:
+        if self._read_buffer is None:
+            self._build_buffers()
+
     def read(self) -> np.ndarray:
+        self._ensure_buffers()
         self._read_buffer.clear()
         for space in self.spaces:
             pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
@@ -177,6 +197,7 @@ class BodyStates:
         return rows.take(self._dynamic_rows, axis=0)
 
     def write_velocities(self, velocities: np.ndarray) -> None:
+        self._ensure_buffers()
         for space, buffer, rows, start, stop in self._writes:
             rows[: stop - start] = velocities[start:stop]
             pymunk.batch.set_space_bodies(space, _VELOCITY_FIELDS, buffer)

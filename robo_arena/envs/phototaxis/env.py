@@ -9,6 +9,7 @@ from robo_arena.envs.phototaxis.config import PhototaxisConfig
 from robo_arena.envs.phototaxis.rendering import PhototaxisRenderer
 from robo_arena.envs.phototaxis.simulation import PhototaxisSimulation
 from robo_arena.sim.parallel_env import SimulationEnv
+from robo_arena.sim.time_limit import check_not_both
 from robo_arena.sim.validation import check_reset_options, config_from_kwargs, parse_start_option
 
 RESET_OPTIONS = ("start", "light")
@@ -31,7 +32,7 @@ class PhototaxisEnv(SimulationEnv):
     the robot is *stuck* that step ("a robot that cannot avoid objects will soon became
     immobilized when its path is blocked", 2.6); see
     :mod:`robo_arena.envs.phototaxis.simulation` for why not pymunk. A step is 0.2 s; a run is
-    ``max_steps`` = 200 steps (seed 001 3: "one simulation of 200 steps").
+    ``max_cycles`` = 200 steps (seed 001 3: "one simulation of 200 steps").
 
     ## Action Space
     * ``action_type="angle"`` (default): ``Box(-1, 1, (1,), float32)``, the deviation angle of
@@ -73,7 +74,7 @@ class PhototaxisEnv(SimulationEnv):
     counts when the robot was not stuck (k1, "the blocking of the robot near an obstacle") and
     came at least 4 mm (a quarter of a step) closer to the light (k2, the offset toward the
     goal; the floor keeps creeping or circling from scoring), "normalized between the possible
-    successful actions during the controller life time": F / ``max_steps``. The steps left after
+    successful actions during the controller life time": F / ``max_cycles``. The steps left after
     a robot reaches the light all count (so arriving sooner is never worse). Each step's reward
     is that step's share (1/T for a counted step, plus (T - t)/T in the step t that reaches the
     light), so the episode return is the normalised fitness in [0, 1].
@@ -92,7 +93,7 @@ class PhototaxisEnv(SimulationEnv):
 
     ## Episode End
     A robot *terminates* when it reaches the light (its centre within ``light_radius``); it then
-    leaves the run (it is no longer an obstacle nor sensed). At ``max_steps`` the others are
+    leaves the run (it is no longer an obstacle nor sensed). At ``max_cycles`` the others are
     *truncated*.
 
     ## Info
@@ -103,7 +104,8 @@ class PhototaxisEnv(SimulationEnv):
 
     ## Arguments
     ``n_robots`` (1-4, default 1), ``action_type`` ("angle", "wheels"; "angle"),
-    ``n_obstacles`` (0-20, 10), ``max_steps`` (1-100000, 200), ``reward`` ("fitness",
+    ``n_obstacles`` (0-20, 10), ``max_cycles`` (1-100000, 200; alias
+    ``max_steps``, passing both is an error), ``reward`` ("fitness",
     "progress"), ``arena_width`` (0.5-5 m, 1.0), ``arena_height`` (0.5-5 m, 0.8),
     ``sensor_range`` (0.01-1 m, 0.15), ``max_deviation_deg`` (1-180, 90), ``light_radius``
     (0.01-0.2 m, 0.05), ``render_mode`` (None, "human", "rgb_array").
@@ -129,6 +131,7 @@ class PhototaxisEnv(SimulationEnv):
 
     def __init__(self, **kwargs):
         super().__init__()
+        check_not_both(kwargs, "max_steps", "phototaxis_v0")
         self.config = config = config_from_kwargs(PhototaxisConfig, kwargs, "phototaxis_v0")
         self.render_mode = config.render_mode
         self.sim = PhototaxisSimulation(config)
@@ -166,7 +169,7 @@ class PhototaxisEnv(SimulationEnv):
         stepping, rows, commands = self._step_commands(actions, sim.action_dim)
         events = sim.step(commands)
         observations = sim.observe()
-        truncate_all = sim.steps >= self.config.max_steps
+        truncate_all = sim.steps >= self.config.max_cycles
         return self._step_results(stepping, rows, observations, events.reward.tolist(), sim.reached.tolist(),
                                   truncate_all, events.episode_over)
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from robo_arena.envs.race.sensors import SENSOR_PRESETS
 from robo_arena.envs.race.tracks import TRACK_NAMES, Track
+from robo_arena.sim.time_limit import resolve_same_count
 from robo_arena.sim.validation import check_choice, check_int, check_number
 
 MAX_CARS = 16
@@ -19,7 +20,10 @@ RENDER_MODES = (None, "human", "rgb_array")
 
 @dataclass(frozen=True)
 class RaceConfig:
-    """Every argument of ``race_v0`` (see :class:`robo_arena.envs.race.env.RaceEnv`)."""
+    """Every argument of ``race_v0`` (see :class:`robo_arena.envs.race.env.RaceEnv`).
+
+    ``max_cycles`` and its alias ``max_steps`` both hold the time limit once built.
+    """
 
     n_cars: int = 4
     track: str | Track = "circuit"
@@ -31,7 +35,8 @@ class RaceConfig:
     car_collisions: bool = True
     max_damage: float = 10000.0
     max_laps: int = 3
-    max_steps: int = 3000
+    max_cycles: int | None = None  # control steps before truncation; None: max_steps, else 3000
+    max_steps: int | None = None  # alias of max_cycles (resolved to the same value)
     start: str = "grid"
     reward: str = "progress"
     control_hz: float = 20.0
@@ -59,7 +64,10 @@ class RaceConfig:
             raise TypeError(f"car_collisions must be a bool, got {self.car_collisions!r}")
         check_number("max_damage", self.max_damage, 0.0, low_inclusive=False)
         check_int("max_laps", self.max_laps, 1)
-        check_int("max_steps", self.max_steps, 1)
+        for name in ("max_cycles", "max_steps"):
+            if getattr(self, name) is not None:
+                check_int(name, getattr(self, name), 1)
+        resolve_same_count(self, "max_steps", 3000)
         check_choice("start", self.start, START_MODES)
         check_choice("reward", self.reward, REWARDS)
         check_number("control_hz", self.control_hz, 1.0, 200.0)

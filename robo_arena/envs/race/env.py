@@ -10,6 +10,7 @@ from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.rendering import RaceRenderer
 from robo_arena.envs.race.simulation import RaceSimulation
 from robo_arena.sim.parallel_env import SimulationEnv
+from robo_arena.sim.time_limit import check_not_both
 from robo_arena.sim.validation import check_action_batch, config_from_kwargs
 
 # Discrete actions (seed 003): steer {none, right, left} x throttle {none, accelerate, decelerate}.
@@ -78,7 +79,7 @@ class RaceEnv(SimulationEnv):
     ``car_collisions=True``; with ``crash="damage"`` (seed 000) contacts add damage (0.05 points
     per N s of impulse; a 10 m/s head-on wall hit is about 600) and the car is removed at
     ``max_damage`` (10000). It also terminates, with ``info["finished"] = True``, after
-    ``max_laps`` laps. All remaining agents are *truncated* after ``max_steps`` steps.
+    ``max_laps`` laps. All remaining agents are *truncated* after ``max_cycles`` steps.
     A retired car leaves the race: it stops where it is and no longer collides or is sensed.
 
     Laps: progress is measured along the centreline; a lap counts only when the car crosses
@@ -97,7 +98,8 @@ class RaceEnv(SimulationEnv):
     ``n_cars`` (1-16, default 4), ``track`` ("circuit", "oval", "random" or a Track),
     ``action_type`` ("continuous", "discrete"), ``gearbox`` ("automatic", "manual"),
     ``sensors`` ("torcs", "lasers7"), ``sensor_noise`` (0), ``crash`` ("destroy", "damage"),
-    ``car_collisions`` (True), ``max_damage`` (10000), ``max_laps`` (3), ``max_steps`` (3000),
+    ``car_collisions`` (True), ``max_damage`` (10000), ``max_laps`` (3), ``max_cycles`` (3000; alias
+    ``max_steps``, passing both is an error),
     ``start`` ("grid", "spread"), ``reward`` ("progress", "kth"), ``control_hz`` (20),
     ``progress_scale``, ``crash_penalty``, ``kth_ratio``, ``kth_safe_distance``,
     ``render_mode`` (None, "human", "rgb_array"). Agents are ``car_0`` ... ``car_{n-1}``.
@@ -120,6 +122,7 @@ class RaceEnv(SimulationEnv):
 
     def __init__(self, **kwargs):
         super().__init__()
+        check_not_both(kwargs, "max_steps", "race_v0")
         self.config = config = config_from_kwargs(RaceConfig, kwargs, "race_v0")
         self.render_mode = config.render_mode
         self.metadata = dict(self.metadata, render_fps=config.control_hz)
@@ -166,7 +169,7 @@ class RaceEnv(SimulationEnv):
             controls[rows, : batch.shape[1]] = batch
         events = sim.step(controls)
         observations = sim.observe()
-        truncate_all = sim.steps >= self.config.max_steps
+        truncate_all = sim.steps >= self.config.max_cycles
         reward = events.reward.tolist()
         ended = (sim.crashed | sim.finished).tolist()
         obs = {agent: observations[i] for agent, i in zip(stepping, rows)}

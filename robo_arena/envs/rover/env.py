@@ -9,6 +9,7 @@ from robo_arena.envs.rover.config import RoverConfig
 from robo_arena.envs.rover.rendering import RoverRenderer
 from robo_arena.envs.rover.simulation import RoverSimulation
 from robo_arena.sim.parallel_env import SimulationEnv
+from robo_arena.sim.time_limit import check_not_both
 from robo_arena.sim.validation import check_reset_options, config_from_kwargs, parse_start_option
 
 RESET_OPTIONS = ("beacon", "start")
@@ -89,9 +90,9 @@ class RoverEnv(SimulationEnv):
     A rover *terminates* when its centre enters the reward zone, by whichever route (its
     ``info`` tells whether the route was correct); it then stops, stops colliding and is no
     longer sensed. Collisions do not end the episode (seed 002 counts them in its fitness
-    only through the proximity term); they are counted. After ``max_seconds`` (60 s of
-    simulated time, about 3 x the BBR's 19-21 s to the zone) every remaining rover is
-    *truncated*.
+    only through the proximity term); they are counted. After ``max_cycles`` control steps
+    (default: 60 s of simulated time, 938 steps of 0.064 s, about 3 x the BBR's 19-21 s to the
+    zone) every remaining rover is *truncated*.
 
     ## Info
     ``info[agent]``: ``route`` ("A", "B" or None: the branch the rover took at the junction,
@@ -106,7 +107,8 @@ class RoverEnv(SimulationEnv):
 
     ## Arguments
     ``n_rovers`` (1-4, default 1), ``sensors`` ("all8", "front6"), ``reward`` ("fitness",
-    "progress"), ``max_seconds`` (1-3600 s, 60), ``boxes`` ("default": one box on each
+    "progress"), ``max_cycles`` (control steps, 1-1000000; default from ``max_seconds``) or its
+    alias ``max_seconds`` (1-3600 s of simulated time, 60; passing both is an error), ``boxes`` ("default": one box on each
     route's straight part, at (0.45, 1.1) and (1.0, 1.15); "none"; or a sequence of up to 8
     (x, y) box centres in metres), ``box_size`` (0.02-0.2 m, 0.08), ``control_step``
     (0.008-0.5 s, 0.064), ``start_jitter`` (0-0.01 m, 0.003), ``heading_jitter_deg`` (0-45,
@@ -133,6 +135,7 @@ class RoverEnv(SimulationEnv):
 
     def __init__(self, **kwargs):
         super().__init__()
+        check_not_both(kwargs, "max_seconds", "rover_v0")
         self.config = config = config_from_kwargs(RoverConfig, kwargs, "rover_v0")
         self.render_mode = config.render_mode
         self.sim = RoverSimulation(config)

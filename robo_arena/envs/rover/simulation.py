@@ -54,7 +54,7 @@ class RoverSimulation:
         self.agent_names = [f"rover_{i}" for i in range(self.n)]
         self.dt = config.control_step
         self.substeps = max(1, math.ceil(self.dt / MAX_PHYSICS_STEP - 1e-9))
-        self.max_steps = max(1, math.ceil(config.max_seconds / self.dt - 1e-9))
+        self.max_steps = config.max_cycles  # control steps (max_seconds resolved by the config)
         self.floor = Floor(box_centres_for(config.boxes), config.box_size)
         self.rays = sensors.ProximityRays(spec.radius, (0.0, 0.0, *self.floor.size), self.floor.boxes)
         self.proximity_columns = list(range(sensors.N_PROXIMITY)) if config.sensors == "all8" else list(sensors.FRONT6)

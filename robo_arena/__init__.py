@@ -3,12 +3,17 @@
 Importing the package registers every environment in PettingZoo's registry, so that
 ``pettingzoo.make("parallel", "robo_arena/Race-v0", n_cars=8)`` works. The versioned
 modules (``from robo_arena import race_v0``) give the classic ``env`` / ``parallel_env`` /
-``raw_env`` trio.
+``raw_env`` trio. ``__version__`` is the installed distribution's version (pyproject.toml).
 """
+
+from importlib import metadata as _metadata
 
 import pettingzoo as _pettingzoo
 
-__version__ = "0.1.0"
+try:
+    __version__ = _metadata.version("robo-arena")
+except _metadata.PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
 
 # (registry id, module) for every environment version.
 _ENVIRONMENTS = {

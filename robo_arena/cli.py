@@ -198,6 +198,9 @@ def report(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="robo-arena", description="robo_arena environments and baselines")
+    from robo_arena import __version__  # the installed distribution's version
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     listing = commands.add_parser("list", help="list the registered environments")

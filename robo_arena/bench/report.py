@@ -17,6 +17,7 @@ import re
 from collections import defaultdict
 from pathlib import Path
 
+from robo_arena.bench.exports import marl_eval_export
 from robo_arena.bench.grid import load_results
 from robo_arena.bench.stats import summarise
 
@@ -107,22 +108,6 @@ def _race_table(task_results: list[dict]) -> list[str]:
             f"{median(r['best_damage'] for r in races)} |"
         )
     return lines + [""]
-
-
-def marl_eval_export(results: list[dict]) -> dict:
-    """marl-eval's layout: env -> task -> algorithm -> run_i -> {"absolute_metrics": ...}."""
-    tree: dict = {}
-    for result in results:
-        env, _, task = result["task"].partition("-")
-        runs = tree.setdefault(env, {}).setdefault(result["task"], {}).setdefault(result["method"], {})
-        runs[f"seed_{result['seed']}"] = {
-            "absolute_metrics": {
-                "learning_cost": [result["cost"]],
-                "solved": [float(result["solved"])],
-                "env_steps": [result["env_steps"]],
-            }
-        }
-    return tree
 
 
 def write_report(results_dir) -> Path:

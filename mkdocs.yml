@@ -41,6 +41,7 @@ nav:
       - Predator-prey co-evolution: baselines/coevolution.md
       - PPO: baselines/ppo.md
   - Benchmarking your algorithm: benchmarking-your-algorithm.md
+  - Integrations: integrations.md
   - Results: results.md
   - API: api.md
   - Changelog: changelog.md

@@ -44,6 +44,7 @@ nav:
   - Benchmarking your algorithm: benchmarking-your-algorithm.md
   - Distributed grids: distributed.md
   - Architecture: architecture.md
+  - Integrations: integrations.md
   - Results: results.md
   - Performance: performance.md
   - API: api.md

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from robo_arena.envs.race import kinematic
 from robo_arena.envs.race.sensors import SENSOR_PRESETS
 from robo_arena.envs.race.tracks import TRACK_NAMES, Track
 from robo_arena.sim.validation import check_choice, check_int, check_number
 
 MAX_CARS = 16
-ACTION_TYPES = ("continuous", "discrete")
+ACTION_TYPES = ("continuous", "discrete", "thresholds")
 GEARBOXES = ("automatic", "manual")
 CRASH_MODES = ("destroy", "damage")
 START_MODES = ("grid", "spread")
@@ -40,6 +41,11 @@ class RaceConfig:
     kth_ratio: float = 0.1
     kth_safe_distance: float = 2.5
     render_mode: str | None = None
+    dynamics: str = "single_track"
+    turn_step_deg: float = kinematic.TURN_STEP_DEG
+    speed_step: float = kinematic.SPEED_STEP
+    max_speed: float = kinematic.MAX_SPEED
+    laser_range: float | None = None
 
     def __post_init__(self) -> None:
         check_int("n_cars", self.n_cars, 1, MAX_CARS)
@@ -71,3 +77,4 @@ class RaceConfig:
             raise ValueError(
                 f"render_mode={self.render_mode!r} is not allowed; choose one of {RENDER_MODES}"
             )
+        kinematic.check_seed003_options(self)

@@ -6,6 +6,7 @@ import numpy as np
 from gymnasium import spaces
 
 from robo_arena.envs.race import sensors
+from robo_arena.envs.race.actions import threshold_indices, threshold_space
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.rendering import RaceRenderer
 from robo_arena.envs.race.simulation import RaceSimulation
@@ -126,10 +127,12 @@ class RaceEnv(SimulationEnv):
         self.possible_agents = [f"car_{i}" for i in range(config.n_cars)]
         self.agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self.sim = RaceSimulation(config)
-        low, high = sensors.observation_bounds(config.sensors)
+        low, high = sensors.observation_bounds(config.sensors, config.laser_range)
         self._observation_space = spaces.Box(low, high, dtype=np.float32)
         if config.action_type == "discrete":
             self._action_space = spaces.MultiDiscrete([3, 3])
+        elif config.action_type == "thresholds":
+            self._action_space = threshold_space()
         elif config.gearbox == "manual":
             self._action_space = spaces.Box(
                 np.array([-1, 0, 0, -1], np.float32), np.array([1, 1, 1, 6], np.float32), dtype=np.float32
@@ -158,7 +161,7 @@ class RaceEnv(SimulationEnv):
         sim = self.sim
         rows = [self.agent_index[agent] for agent in stepping]
         controls = np.zeros((sim.n, 4))
-        if self.config.action_type == "discrete":
+        if self.config.action_type != "continuous":
             controls[rows] = self._controls(batch)
         elif len(rows) == sim.n:  # every car still racing: rows are 0 .. n-1
             controls[:, : batch.shape[1]] = batch
@@ -198,6 +201,8 @@ class RaceEnv(SimulationEnv):
 def action_controls(action_type: str, batch: np.ndarray) -> np.ndarray:
     """(k, action) validated actions -> (k, 4) steer, throttle, brake, gear."""
     controls = np.zeros((len(batch), 4))
+    if action_type == "thresholds":  # seed 003's GA outputs -> the discrete heads' indices
+        batch, action_type = threshold_indices(batch), "discrete"
     if action_type == "discrete":
         steer, throttle = batch[:, 0].astype(np.intp), batch[:, 1].astype(np.intp)
         controls[:, 0] = DISCRETE_STEER[steer]

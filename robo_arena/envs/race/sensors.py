@@ -20,6 +20,9 @@ index       value                                                  normalisation
 ``lasers7`` (8 values, seed 003): 7 wall distances 30 deg apart from +90 deg to -90 deg
 (/ laser range, [0, 1]) and the forward speed (/ 100 m/s).
 
+``lasers7_raw`` (7 values, seed 003 sections 3.2.3 and 3.4.1): the same 7 lasers as raw
+distances in metres, up to the laser range (8 m by default, the paper's "8.0"), no speed.
+
 Angles are positive to the left (counter-clockwise), as in the track geometry. Optional
 Gaussian noise (SPEC 9): i.i.d. with a standard deviation of ``noise`` x 10 % of the range
 for wall distances and ``noise`` x 2 % for opponents, drawn from the environment's
@@ -37,6 +40,7 @@ from robo_arena.sim import compiled
 SPEED_SCALE = 100.0  # m/s mapped to 1.0
 TORCS_RANGE = 200.0  # m, track rangefinders and opponent sensors
 LASER_RANGE = 50.0  # m, seed 003's lasers
+RAW_LASER_RANGE = 8.0  # m, seed 003's laser length ("the vector is set to be the length of 8.0")
 TRACK_RAY_ANGLES = np.deg2rad(np.arange(90.0, -90.5, -10.0))  # 19 angles, left to right
 LASER_RAY_ANGLES = np.deg2rad(np.arange(90.0, -90.5, -30.0))  # 7 angles, left to right
 OPPONENT_SECTORS = 36
@@ -44,12 +48,22 @@ SECTOR_WIDTH = 2 * np.pi / OPPONENT_SECTORS
 WALL_NOISE = 0.10  # fraction of range, TORCS SCR
 OPPONENT_NOISE = 0.02  # fraction of range, TORCS SCR
 
-SENSOR_PRESETS = ("torcs", "lasers7")
-OBSERVATION_SIZE = {"torcs": 60, "lasers7": 8}
+SENSOR_PRESETS = ("torcs", "lasers7", "lasers7_raw")
+OBSERVATION_SIZE = {"torcs": 60, "lasers7": 8, "lasers7_raw": 7}
+LASER_PRESETS = ("lasers7", "lasers7_raw")  # the presets that take a laser_range
+DEFAULT_LASER_RANGE = {"lasers7": LASER_RANGE, "lasers7_raw": RAW_LASER_RANGE}
 
 
-def observation_bounds(preset: str) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper bounds (float32) of each observation entry."""
+def preset_laser_range(preset: str, given: float | None) -> float:
+    """The laser range (m) of a laser preset: ``given``, or the preset's default."""
+    return DEFAULT_LASER_RANGE[preset] if given is None else float(given)
+
+
+def observation_bounds(preset: str, laser_range: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds (float32) of each observation entry (``laser_range``, m: the
+    upper bound of ``lasers7_raw``; None: its default, 8 m)."""
+    if preset == "lasers7_raw":
+        return np.zeros(7, np.float32), np.full(7, preset_laser_range(preset, laser_range), np.float32)
     if preset == "torcs":
         low = np.zeros(60, np.float32)
         high = np.ones(60, np.float32)
@@ -187,11 +201,24 @@ def torcs_observation(
     return obs
 
 
-def lasers7_observation(
-    lasers: np.ndarray, forward_speed: np.ndarray, noise: float, rng: np.random.Generator
+def lasers7_raw_observation(
+    lasers: np.ndarray, laser_range: float, noise: float, rng: np.random.Generator
 ) -> np.ndarray:
-    """Assemble the (n, 8) float32 lasers7 observation (distances in metres)."""
-    walls = np.minimum(lasers, LASER_RANGE) / LASER_RANGE
+    """Assemble the (n, 7) float32 lasers7_raw observation: distances in metres, up to
+    ``laser_range`` (noise: ``noise`` x 10 % of the range, clipped back into [0, range])."""
+    walls = np.minimum(lasers, laser_range)
+    if noise > 0:
+        walls = np.clip(walls + rng.normal(0.0, noise * WALL_NOISE * laser_range, walls.shape), 0.0, laser_range)
+    return np.minimum(walls.astype(np.float32), np.float32(laser_range))
+
+
+def lasers7_observation(
+    lasers: np.ndarray, forward_speed: np.ndarray, noise: float, rng: np.random.Generator,
+    laser_range: float = LASER_RANGE,
+) -> np.ndarray:
+    """Assemble the (n, 8) float32 lasers7 observation (distances in metres, scaled by
+    ``laser_range``)."""
+    walls = np.minimum(lasers, laser_range) / laser_range
     if noise > 0:
         walls = np.clip(walls + rng.normal(0.0, noise * WALL_NOISE, walls.shape), 0.0, 1.0)
     obs = np.empty((len(lasers), 8), np.float32)

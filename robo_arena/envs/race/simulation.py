@@ -35,6 +35,7 @@ import pymunk
 from robo_arena.envs.race import kernels, sensors
 from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
+from robo_arena.envs.race.kinematic import KinematicCars, kinematic_turn_and_accel
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
 from robo_arena.envs.race.tracks import Track, TrackProjection, make_track
 from robo_arena.sim import compiled
@@ -98,6 +99,10 @@ class RaceSimulation:
         self.steps = 0
         self.race_steps = np.zeros(n_races, np.int64)
         self.car_steps = np.zeros(self.n, np.int64)
+        self.kinematic = None if config.dynamics != "kinematic" else KinematicCars(
+            self.n, config.turn_step_deg, config.speed_step, config.max_speed)
+        self.laser_range = None if config.sensors not in sensors.LASER_PRESETS else sensors.preset_laser_range(
+            config.sensors, config.laser_range)
 
     # ------------------------------------------------------------------ reset
     def reset(self, rng: np.random.Generator) -> None:
@@ -109,7 +114,8 @@ class RaceSimulation:
             self.sensing = track_sensing(track)
             # Edges a car can cross in one control step, plus margin (the track falls back
             # to a full search if the nearest edge is at the window's end).
-            reach = self.spec.top_speed() * self.dt / float(track.edge_length.min())
+            top_speed = self.spec.top_speed() if self.kinematic is None else self.kinematic.max_speed
+            reach = top_speed * self.dt / float(track.edge_length.min())
             self.projection_window = int(math.ceil(reach)) + 2
         self._build_space()
         self._place_cars(rng)
@@ -129,6 +135,8 @@ class RaceSimulation:
         self.lap_start_time = np.zeros(n)
         self.gear = np.ones(n, np.int64)
         self.controls = np.zeros((n, 4))
+        if self.kinematic is not None:
+            self.kinematic.restart(slice(None))
         self._read_state()
         projection = self.track.project(self.position)
         # A grid start's places as race 0's cars stand on them, by place: where reset_cars puts
@@ -214,6 +222,8 @@ class RaceSimulation:
         self.controls[cars] = 0.0
         self.progress[cars] = 0.0
         self.car_steps[cars] = 0
+        if self.kinematic is not None:
+            self.kinematic.restart(cars)
         self._read_state()
         if fresh is None:
             fresh = self.track.project(self.position[cars])
@@ -322,23 +332,30 @@ class RaceSimulation:
         self.controls = np.where(self.alive[:, None], controls, 0.0)
         steer, throttle, brake, gear_cmd = self.controls.T
         gear = None if config.gearbox == "automatic" else np.rint(gear_cmd).astype(np.int64)
-        yaw_gain = steer_yaw_gain(spec, steer)  # the same in every sub-step
         alive_before = self.alive.copy()
         crashed_now = np.zeros(self.n, bool)
         contact_now = np.zeros(self.n, bool)
 
-        speed = np.hypot(self.velocity[:, 0], self.velocity[:, 1])
-        top = float(speed.max(where=self.alive, initial=0.0))
-        reach = (top + spec.grip * GRAVITY * self.dt) * self.dt
+        if self.kinematic is None:
+            yaw_gain = steer_yaw_gain(spec, steer)  # the same in every sub-step
+            speed = np.hypot(self.velocity[:, 0], self.velocity[:, 1])
+            top = float(speed.max(where=self.alive, initial=0.0))
+            reach = (top + spec.grip * GRAVITY * self.dt) * self.dt
+        else:  # seed 003's motion controller: the heading turns now, the speed holds for the step
+            kinematic_velocity = self._start_kinematic_step()
+            reach = float(self.kinematic.speed.max(initial=0.0)) * self.dt
         substeps = max(self.min_substeps, math.ceil(reach / MAX_SUBSTEP_TRAVEL))
         dt = self.dt / substeps
         parked = None if alive_before.all() else ~self.alive
         for _ in range(substeps):
-            state = self.states.read()
-            velocity = state[:, 3:5].view(np.complex128)[:, 0]  # vx + i vy
-            new_state, self.gear = substep_velocities(
-                spec, state[:, 0], velocity, state[:, 5], yaw_gain, throttle, brake, gear, dt
-            )
+            if self.kinematic is not None:
+                new_state = kinematic_velocity.copy()
+            else:
+                state = self.states.read()
+                velocity = state[:, 3:5].view(np.complex128)[:, 0]  # vx + i vy
+                new_state, self.gear = substep_velocities(
+                    spec, state[:, 0], velocity, state[:, 5], yaw_gain, throttle, brake, gear, dt
+                )
             if parked is not None:
                 new_state[parked] = 0.0
             self.states.write_velocities(new_state)
@@ -362,6 +379,15 @@ class RaceSimulation:
         finished_now = self._update_progress(alive_before & ~crashed_now, contact_now)
         reward = self._reward(alive_before, crashed_now)
         return StepEvents(reward, crashed_now, finished_now, contact_now)
+
+    def _start_kinematic_step(self) -> np.ndarray:
+        """Turn each racing car's body by its heading increment and return the (n, 3)
+        velocities ``vx, vy, omega`` it holds for this step (see :mod:`kinematic`)."""
+        turn, accel = kinematic_turn_and_accel(self.controls)
+        heading, velocity = self.kinematic.step(self.heading, turn, accel, self.alive)
+        for index in np.flatnonzero(self.alive).tolist():
+            self.bodies[index].angle = float(heading[index])
+        return velocity
 
     def _handle_contacts(self) -> np.ndarray:
         """Mark the cars that touched something in the last physics step; add damage."""
@@ -517,8 +543,13 @@ def observe_races(sims: list[RaceSimulation], rows: np.ndarray | None = None) ->
     car_frame = velocity.view(np.complex128)[:, 0] * np.exp(-1j * heading)
     forward = car_frame.real
     if config.sensors == "lasers7":
-        lasers = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.LASER_RAY_ANGLES, sensors.LASER_RANGE)
-        return sensors.lasers7_observation(lasers, forward, config.sensor_noise, first.rng)
+        laser_range = first.laser_range
+        lasers = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.LASER_RAY_ANGLES, laser_range)
+        return sensors.lasers7_observation(lasers, forward, config.sensor_noise, first.rng, laser_range)
+    if config.sensors == "lasers7_raw":
+        lasers = first.sensing.rangefinders_unchecked(position, heading, edge, sensors.LASER_RAY_ANGLES,
+                                                      first.laser_range)
+        return sensors.lasers7_raw_observation(lasers, first.laser_range, config.sensor_noise, first.rng)
     lateral = car_frame.imag
     angle = stack(lambda sim: sim.projection.heading) - heading
     angle = (angle + np.pi) % (2 * np.pi) - np.pi

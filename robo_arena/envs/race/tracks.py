@@ -793,7 +793,7 @@ def random_track(
     )
 
 
-TRACK_NAMES = ("circuit", "oval", "random")
+TRACK_NAMES = ("circuit", "oval", "random", "kth_circuit")
 
 
 def make_track(name, rng: np.random.Generator | None = None) -> Track:
@@ -810,6 +810,10 @@ def make_track(name, rng: np.random.Generator | None = None) -> Track:
         return circuit()
     if name == "oval":
         return oval()
+    if name == "kth_circuit":  # seed 003's circuit, reconstructed (its own module)
+        from robo_arena.envs.race.kth_circuit import kth_circuit
+
+        return kth_circuit()
     if name == "random":
         if rng is None:
             raise ValueError("rng must be a numpy.random.Generator (or int seed) for track 'random', got None")

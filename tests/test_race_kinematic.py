@@ -106,6 +106,9 @@ def test_speed_stays_between_zero_and_the_cap():
 def test_thresholds_follow_the_papers_ranges():
     outputs = np.array([[0.0, 0.2], [0.205, 0.21], [0.4, 0.6], [0.605, 0.61], [0.8, 1.0]])
     np.testing.assert_array_equal(threshold_indices(outputs), [[0, 0], [1, 1], [1, 1], [2, 2], [2, 2]])
+    # float32 outputs (the action space's type; what a network gives) read the same, 0.2 included
+    np.testing.assert_array_equal(threshold_indices(outputs.astype(np.float32).astype(np.float64)),
+                                  [[0, 0], [1, 1], [1, 1], [2, 2], [2, 2]])
 
 
 @pytest.mark.parametrize("outputs, turn, accel", [

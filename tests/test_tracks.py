@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from robo_arena.envs.race.kth_circuit import kth_circuit
 from robo_arena.envs.race.tracks import (
     TRACK_NAMES,
     Track,
@@ -324,14 +325,22 @@ def test_random_track_bad_args():
 
 # ----------------------------------------------------------------- make_track
 def test_make_track():
-    assert TRACK_NAMES == ("circuit", "oval", "random")
+    assert TRACK_NAMES == ("circuit", "oval", "random", "kth_circuit")
     assert make_track("circuit", None) is circuit()
+    assert make_track("kth_circuit", None) is kth_circuit()
     assert make_track("oval", np.random.default_rng(0)) is oval()
     r1 = make_track("random", np.random.default_rng(5))
     r2 = random_track(np.random.default_rng(5))
     assert r1 == r2
     custom = Track("mine", circle_points(40.0), 8.0)
     assert make_track(custom, None) is custom
+
+
+def test_kth_circuit_is_a_valid_closed_track():
+    track = kth_circuit()
+    assert track.name == "kth_circuit" and track.width == 10.0
+    assert abs(track.length - 322.35) < 0.01
+    np.testing.assert_array_equal(track.centreline[0], [0.0, 0.0])  # the start line heads +x at the origin
 
 
 def test_make_track_unknown_name():

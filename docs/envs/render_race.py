@@ -21,3 +21,13 @@ for track, steps in (("circuit", 150), ("oval", 300), ("random", 150)):
     imageio.imwrite(HERE / f"race_{track}.png", env.render())
     env.close()
     print("wrote", HERE / f"race_{track}.png")
+
+# Seed 003's circuit with the kinematic car: 10 cars (one GA generation) after 8 s, BBR-driven.
+env = race_v0.parallel_env(n_cars=10, track="kth_circuit", dynamics="kinematic", render_mode="rgb_array", max_laps=5)
+driver = RaceBBR.for_env(env)
+observations, _ = env.reset(seed=3)
+for _ in range(160):
+    observations, *_ = env.step(driver({agent: observations[agent] for agent in env.agents}))
+imageio.imwrite(HERE / "race_kth_circuit.png", env.render())
+env.close()
+print("wrote", HERE / "race_kth_circuit.png")

@@ -24,5 +24,9 @@ def threshold_space() -> spaces.Box:
 
 
 def threshold_indices(batch: np.ndarray) -> np.ndarray:
-    """(k, 2) outputs in [0, 1] -> (k, 2) discrete head indices 0, 1 or 2 (as floats)."""
-    return (batch > NOTHING_UP_TO).astype(np.float64) + (batch > FIRST_UP_TO)
+    """(k, 2) outputs in [0, 1] -> (k, 2) discrete head indices 0, 1 or 2 (as floats).
+
+    Compared in float32, the action space's type, so that an output of ``np.float32(0.2)``
+    does nothing as 0.2 does."""
+    outputs = np.asarray(batch, dtype=np.float32)
+    return (outputs > np.float32(NOTHING_UP_TO)).astype(np.float64) + (outputs > np.float32(FIRST_UP_TO))

@@ -34,13 +34,28 @@ class RaceEnv(SimulationEnv):
     (tunnelling through a wall is impossible at any speed the car can reach, 80 m/s in 6th
     gear).
 
+    ``dynamics="kinematic"`` replaces the single-track model by seed 003's motion controller
+    (sections 1.2, 3.2.2): no mass, no grip; each step the heading changes by ``turn`` x
+    ``turn_step_deg`` (5 deg) and the speed by ``accel`` x ``speed_step`` (0.5 m/s), clipped to
+    [0, ``max_speed``] (15 m/s), and the car moves along its new heading at its new speed for
+    the step (1 / ``control_hz`` s). The body is still a pymunk body sub-stepped at most 1 m at a
+    time, so walls stop it and it cannot pass through one at any speed allowed.
+    ``track="kth_circuit"`` is a reconstruction of seed 003's small walled circuit with its
+    U-curve (322 m, 10 m wide; dimensions ours, see docs/envs/race.md).
+
     ## Action Space
     ``action_type="continuous"``: ``Box(-1, 1, (3,))`` steer (> 0 left; full lock 0.785 rad),
     then ``Box(0, 1)`` accelerator and brake; so low = [-1, 0, 0], high = [1, 1, 1]. With
     ``gearbox="manual"`` a 4th entry, the gear in [-1, 6] (rounded; -1 reverse, 0 neutral).
     The clutch of seed 000 is left out (the paper fixed it to 0).
     ``action_type="discrete"``: ``MultiDiscrete([3, 3])``: steer {0 none, 1 right, 2 left} x
-    throttle {0 none, 1 accelerate, 2 decelerate (full brake)} (seed 003).
+    throttle {0 none, 1 accelerate, 2 decelerate (full brake)} (seed 003's RL set).
+    ``action_type="thresholds"``: ``Box(0, 1, (2,))``: seed 003's GA outputs, rotation then
+    acceleration, each read as 0 none (<= 0.2), 1 right / accelerate (<= 0.6), 2 left /
+    decelerate (above), then applied as the discrete heads.
+    With ``dynamics="kinematic"`` the steer is the ``turn`` (right = -1) and throttle minus brake
+    the ``accel``; the discrete and threshold sets give exactly one increment or none.
+    (With the kinematic car the torcs gear entry reads 1 throughout.)
     Finite out-of-range values are clipped to the space; NaN, infinity or a wrong shape raise
     ``ValueError`` naming the agent. Every live agent needs an action each step.
 
@@ -59,6 +74,10 @@ class RaceEnv(SimulationEnv):
 
     ``sensors="lasers7"`` (seed 003): ``Box(float32, (8,))``: 7 wall distances from +90 to -90
     deg every 30 deg / 50 m, then the forward speed / 100 m/s.
+    ``sensors="lasers7_raw"`` (seed 003, sections 3.2.3, 3.4.1): ``Box(0, laser_range, (7,))``:
+    the same 7 lasers as raw distances in metres (one of the paper's units = 1 m), up to
+    ``laser_range`` (default 8 m, the paper's 8.0), nothing else. ``laser_range`` also sets
+    the range of ``lasers7`` (default 50 m). Lasers are cast from the car's centre.
     ``sensor_noise=f`` adds i.i.d. Gaussian noise of f x 10 % of the range to wall distances
     and f x 2 % to opponent distances (TORCS SCR levels at f = 1), clipped back into range.
 
@@ -95,13 +114,16 @@ class RaceEnv(SimulationEnv):
     their grid slots, so it is the fair score of a grid start).
 
     ## Arguments
-    ``n_cars`` (1-16, default 4), ``track`` ("circuit", "oval", "random" or a Track),
+    ``n_cars`` (1-16, default 4), ``track`` ("circuit", "oval", "random", "kth_circuit" or a Track),
     ``action_type`` ("continuous", "discrete"), ``gearbox`` ("automatic", "manual"),
     ``sensors`` ("torcs", "lasers7"), ``sensor_noise`` (0), ``crash`` ("destroy", "damage"),
     ``car_collisions`` (True), ``max_damage`` (10000), ``max_laps`` (3), ``max_steps`` (3000),
     ``start`` ("grid", "spread"), ``reward`` ("progress", "kth"), ``control_hz`` (20),
     ``progress_scale``, ``crash_penalty``, ``kth_ratio``, ``kth_safe_distance``,
-    ``render_mode`` (None, "human", "rgb_array"). Agents are ``car_0`` ... ``car_{n-1}``.
+    ``render_mode`` (None, "human", "rgb_array"), ``dynamics`` ("single_track", "kinematic"),
+    ``turn_step_deg`` (5, in [0, 90]), ``speed_step`` (0.5 m/s, in [0, 100]), ``max_speed``
+    (15 m/s, in (0, 100]), ``laser_range`` (None: the preset's own; in (0, 200] m, laser
+    presets only). Agents are ``car_0`` ... ``car_{n-1}``.
 
     >>> from robo_arena import race_v0
     >>> env = race_v0.parallel_env(n_cars=2)

@@ -250,3 +250,19 @@ def test_bad_arguments_name_the_argument_and_what_is_allowed(kwargs, words):
     message = str(excinfo.value)
     for word in words:
         assert word in message, f"{word!r} missing from {message!r}"
+
+
+def test_kth_reward_uses_the_safe_distance_on_the_circuit():
+    """+1 a step for a centred car (its sides 4.05 m from the walls), -5 r for a grid car 2.5 m off
+    the axis (1.55 m from the wall, inside the 2.5 m safe distance), -100 r at the crash."""
+    centred = race_v0.parallel_env(n_cars=1, reward="kth", start="spread", action_type="discrete", **KINEMATIC)
+    centred.reset(seed=0)
+    _, rewards, *_ = centred.step({"car_0": np.array([0, 0])})
+    assert rewards["car_0"] == 1.0
+    grid = race_v0.parallel_env(n_cars=1, reward="kth", action_type="discrete", **KINEMATIC)
+    grid.reset(seed=0)
+    _, rewards, *_ = grid.step({"car_0": np.array([0, 0])})
+    assert rewards["car_0"] == pytest.approx(-5 * 0.1)
+    while grid.agents:
+        _, rewards, terminations, _, _ = grid.step({"car_0": np.array([2, 1])})  # full left into the wall
+    assert terminations["car_0"] and rewards["car_0"] == pytest.approx(-100 * 0.1)

@@ -60,8 +60,8 @@ class RaceBBR:
 
     def __init__(self, sensors_preset: str = "torcs", action_type: str = "continuous",
                  params: RaceBBRParams = RaceBBRParams()):
-        if sensors_preset not in sensors.SENSOR_PRESETS:
-            raise ValueError(f"sensors_preset={sensors_preset!r}; allowed: {sensors.SENSOR_PRESETS}")
+        if sensors_preset not in ("torcs", "lasers7"):  # (lasers7_raw has no speed entry to drive by)
+            raise ValueError(f"sensors_preset={sensors_preset!r}; allowed: 'torcs', 'lasers7'")
         if action_type not in ("continuous", "discrete"):
             raise ValueError(f"action_type={action_type!r}; allowed: 'continuous', 'discrete'")
         self.preset = sensors_preset

@@ -3,13 +3,16 @@
 import functools
 import hashlib
 import math
+import warnings
 
 import numpy as np
 import pytest
-from pettingzoo.test import parallel_api_test, parallel_seed_test
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 from robo_arena import race_v0
 from robo_arena.envs.race.actions import threshold_indices
+from robo_arena.envs.race.config import RaceConfig
+from robo_arena.envs.race.simulation import RaceSimulation
 from robo_arena.envs.race.kth_circuit import U_CURVE_RADIUS, U_CURVE_S
 from robo_arena.envs.race.tracks import make_track
 from tests.rollout_hash import hash_step
@@ -266,3 +269,27 @@ def test_kth_reward_uses_the_safe_distance_on_the_circuit():
     while grid.agents:
         _, rewards, terminations, _, _ = grid.step({"car_0": np.array([2, 1])})  # full left into the wall
     assert terminations["car_0"] and rewards["car_0"] == pytest.approx(-100 * 0.1)
+
+
+def test_aec_api():
+    env = race_v0.env(n_cars=2, action_type="thresholds", **KINEMATIC)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        api_test(env, num_cycles=100)
+    env.close()
+
+
+def test_a_batch_of_races_drives_each_race_alike():
+    """RaceSimulation(n_races=2): the kinematic speeds live per car, restarts clear them race by race."""
+    config = RaceConfig(n_cars=2, **KINEMATIC)
+    sim = RaceSimulation(config, n_races=2)
+    sim.reset(np.random.default_rng(0))
+    controls = np.zeros((4, 4))
+    controls[:, 1] = 1.0  # accelerate
+    controls[:, 0] = [0.0, 0.5, 0.0, 0.5]
+    for _ in range(20):
+        sim.step(controls)
+    np.testing.assert_array_equal(sim.position[:2], sim.position[2:])
+    np.testing.assert_array_equal(sim.kinematic.speed, [10.0] * 4)
+    sim.reset_races([1], np.random.default_rng(1))
+    np.testing.assert_array_equal(sim.kinematic.speed, [10.0, 10.0, 0.0, 0.0])

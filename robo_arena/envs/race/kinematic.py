@@ -28,8 +28,8 @@ import math
 import numpy as np
 
 from robo_arena.envs.race.sensors import LASER_PRESETS
-from robo_arena.errors import UserError
 from robo_arena.envs.race.track_sensing import CULL_RANGE
+from robo_arena.errors import UserError
 from robo_arena.sim.validation import check_choice, check_number
 
 DYNAMICS = ("single_track", "kinematic")
@@ -44,7 +44,8 @@ def check_seed003_options(config) -> None:
     """Validate the kinematic-car, threshold-action and laser-range arguments of a
     :class:`~robo_arena.envs.race.config.RaceConfig`.
 
-    ValueError (TypeError for a non-number) naming the argument, the value and what is allowed.
+    :class:`~robo_arena.errors.UserError` (a ValueError; TypeError for a non-number) naming the
+    argument, the value and what is allowed. The defaults are justified on docs/envs/race.md.
     """
     check_choice("dynamics", config.dynamics, DYNAMICS)
     check_number("turn_step_deg", config.turn_step_deg, 0.0, 90.0)

@@ -132,7 +132,8 @@ def test_threshold_actions_drive_the_car(outputs, turn, accel):
 OUTER_CENTRE = np.array([40.0, 15.0])  # centre of kth_circuit's first curve (radius 15 m, outer wall at 20 m)
 
 
-@pytest.mark.parametrize("max_speed, speed_step, control_hz", [(15.0, 0.5, 20.0), (100.0, 100.0, 20.0), (100.0, 100.0, 2.0)])
+@pytest.mark.parametrize("max_speed, speed_step, control_hz",
+                         [(15.0, 0.5, 20.0), (100.0, 100.0, 20.0), (100.0, 100.0, 2.0)])
 def test_a_car_at_top_speed_crashes_into_the_wall_and_never_passes_it(max_speed, speed_step, control_hz):
     """Straight on at the first curve's outer wall: at the default cap (15 m/s) and at the
     largest allowed (100 m/s: 5 m a step at 20 Hz, 50 m at 2 Hz, far more than the car's length)."""
@@ -210,7 +211,8 @@ def test_raw_lasers_are_metres_up_to_the_range():
     obs = observations["car_0"]
     assert obs.shape == (7,) and env.observation_space("car_0").high.tolist() == [8.0] * 7
     # On the grid, 2.5 m left of the axis of a 10 m wide straight, facing along it.
-    np.testing.assert_allclose(obs[[0, 6]], [2.5, 7.5], atol=0.05)  # +90 (left), -90 deg (right); walls merged within 5 cm
+    # +90 deg (left) and -90 deg (right); the walls are merged within 5 cm
+    np.testing.assert_allclose(obs[[0, 6]], [2.5, 7.5], atol=0.05)
     assert obs[3] == obs[4] == 8.0  # ahead and 30 deg right: no wall within 8 m
     wide = race_v0.parallel_env(n_cars=1, laser_range=30.0, **KINEMATIC)
     observations, _ = wide.reset(seed=0)

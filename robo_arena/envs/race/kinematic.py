@@ -89,7 +89,8 @@ class KinematicCars:
         """Cars ``cars`` (indices or a boolean mask) stand still."""
         self.speed[cars] = 0.0
 
-    def step(self, heading: np.ndarray, turn: np.ndarray, accel: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, heading: np.ndarray, turn: np.ndarray, accel: np.ndarray,
+             alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Apply one step's increments: returns the new headings (n,) and the velocity rows
         (n, 3) ``vx, vy, omega`` to hold during the step (zero for cars not ``alive``)."""
         turn = np.minimum(np.maximum(turn, -1.0), 1.0)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from robo_arena.envs.race import kinematic
 from robo_arena.envs.race.sensors import SENSOR_PRESETS
 from robo_arena.envs.race.tracks import TRACK_NAMES, Track
 from robo_arena.sim.time_limit import resolve_same_count
 from robo_arena.sim.validation import check_choice, check_int, check_number
 
 MAX_CARS = 16
-ACTION_TYPES = ("continuous", "discrete")
+ACTION_TYPES = ("continuous", "discrete", "thresholds")
 GEARBOXES = ("automatic", "manual")
 CRASH_MODES = ("destroy", "damage")
 START_MODES = ("grid", "spread")
@@ -47,6 +48,11 @@ class RaceConfig:
     stall_distance: float | None = None
     stall_seconds: float = 5.0
     render_mode: str | None = None
+    dynamics: str = "single_track"
+    turn_step_deg: float = kinematic.TURN_STEP_DEG
+    speed_step: float = kinematic.SPEED_STEP
+    max_speed: float = kinematic.MAX_SPEED
+    laser_range: float | None = None
 
     def __post_init__(self) -> None:
         check_int("n_cars", self.n_cars, 1, MAX_CARS)
@@ -87,3 +93,4 @@ class RaceConfig:
             raise ValueError(
                 f"render_mode={self.render_mode!r} is not allowed; choose one of {RENDER_MODES}"
             )
+        kinematic.check_seed003_options(self)

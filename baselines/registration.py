@@ -45,6 +45,10 @@ METHODS = {
     "ga-seed001-trnn-random-total": (f"{_HARNESS}:ga_seed001_trnn_random_total", PHOTOTAXIS,
                                      "ga-seed001-trnn with RANDOM init and TOTAL mutation"),
     "ga-seed001-pnn": (f"{_HARNESS}:ga_seed001_pnn", PHOTOTAXIS, "seed 001's GA on its plastic PNN"),
+    "cmaes": ("baselines.es_methods:cmaes", ALL_ENVIRONMENTS,
+              "CMA-ES (the cma package; sep-CMA above 1000 genes) on the task's GA controller"),
+    "openai-es": ("baselines.es_methods:openai_es", ALL_ENVIRONMENTS,
+                  "Salimans et al. 2017's OpenAI-ES on the task's GA controller"),
     "ppo": ("baselines.ppo.harness:ppo", ALL_ENVIRONMENTS, "SB3 PPO with shared parameters (PPO_DEFAULTS)"),
     "ppo-batched": ("baselines.ppo.harness:ppo_batched", RACE, "ppo with 16 races side by side in one simulation"),
 }
@@ -67,7 +71,12 @@ class LazyFactory:
 # Methods that fit only some tasks of their environment: seed 003's lasers7 sensors and 5 or 10
 # cars a race are not tunable in race-cars-per-race-v0 (torcs sensors, 1 to 16 cars in powers of
 # 2), and the monitor's race batch of ppo-batched serves clean-laps tasks only.
+# The evolution strategies run the task's own GA method around them: on the tasks that have one
+# (baselines.es_methods.TASK_RECIPES).
+ES_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0", "hunt-v0", "evade-v0", "rover-route-v0", "phototaxis-v0")
 TASKS_ONLY = {
+    "cmaes": ES_TASKS,
+    "openai-es": ES_TASKS,
     "ga-seed003": ("race-clean-laps-v0",),
     "ga-seed003-c5": ("race-clean-laps-v0",),
     "ppo-batched": ("race-clean-laps-v0",),

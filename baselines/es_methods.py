@@ -1,0 +1,206 @@
+"""The standard evolution-strategy baselines as harness methods: ``cmaes`` and ``openai-es``.
+
+On every task each runs its algorithm (:class:`baselines.evolution.CMAES`, the ``cma``
+package's CMA-ES, sep-CMA above :data:`baselines.evolution.cmaes.SEP_CMA_THRESHOLD` genes;
+:class:`baselines.evolution.OpenAIES`, Salimans et al. 2017) in the harness method of the task's
+own GA, so the controller, the sensors, the action adapter, the episodes a genome plays and its
+fitness are the GA's (:data:`TASK_RECIPES` names the GA of each task):
+
+* race tasks: :class:`baselines.harness_methods.NeuroEvolutionMethod` with the GA's setup
+  (``ga-seed003`` on race-clean-laps-v0, ``rankga-seed000`` on race-cars-per-race-v0), the
+  population raced ``cars_per_race`` at a time; the population is rounded up to a multiple of it
+  so no race has a standing padding car;
+* hunt-v0 / evade-v0: ``ga-seed004``'s recurrent network and epochs against the BBR opponent
+  (:class:`ESHuntMethod`);
+* rover-route-v0, phototaxis-v0: ``ga-seed002``'s MLP, ``ga-seed001-trnn``'s TRNN, their
+  episodes and fitness (:class:`ESEpisodeMethod`).
+
+Where the monitor evaluates a controller (every task but the race), it is the distribution mean
+(``algorithm.center``), the genome an ES proposes, not the best sample.
+
+Settings, derived from the GA's initial genes (``U[low, high]``: spread ``s = (high - low) / 2``;
+RankGA's ``N(0, R)``: ``s = R``): both start from one genome drawn from that distribution;
+CMA-ES has ``sigma0 = s / 2`` (a quarter of the box, Hansen's rule) and cma's default
+population ``4 + floor(3 ln n)`` (rounded up to whole races); OpenAI-ES has 40 samples (20 antithetic pairs), ``sigma = 0.1 s``,
+Adam with step size ``0.05 s`` (the paper's ratio of step size to noise, 0.01 / 0.02) and weight
+decay 0.005. ``docs/baselines/evolution.md`` has the table per task.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from baselines import harness_methods as hm
+from baselines.evolution import CMAES, OpenAIES
+from baselines.evolution.cmaes import SEP_CMA_THRESHOLD, CMAESConfig, default_pop_size
+from baselines.evolution.ga import PRESETS
+from baselines.evolution.openai_es import OpenAIESConfig
+from baselines.evolution.rankga import RankGAConfig
+from robo_arena.errors import UserError
+
+OPENAI_ES_POPULATION = 40
+OPENAI_ES_SIGMA = 0.1  # x the GA's initial spread
+OPENAI_ES_LEARNING_RATE = 0.05  # x the GA's initial spread
+CMAES_SIGMA0 = 0.5  # x the GA's initial spread
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """How an ES runs on one task: the GA method it borrows everything from but the algorithm
+    (``ga``, a :mod:`baselines.harness_methods` factory name), that GA's initial genes
+    (``("uniform", low, high)`` or ``("normal", std)``) and how many samples race together."""
+
+    ga: str
+    init: tuple
+    group: int = 1
+
+    @property
+    def spread(self) -> float:
+        return (self.init[2] - self.init[1]) / 2 if self.init[0] == "uniform" else float(self.init[1])
+
+    def draw(self, rng: np.random.Generator, n_params: int) -> np.ndarray:
+        if self.init[0] == "uniform":
+            return rng.uniform(self.init[1], self.init[2], size=n_params)
+        return rng.normal(0.0, self.init[1], size=n_params)
+
+
+def _uniform(preset: str) -> tuple:
+    return ("uniform", PRESETS[preset]["init_low"], PRESETS[preset]["init_high"])
+
+
+TASK_RECIPES = {
+    "race-clean-laps-v0": Recipe("ga_seed003", _uniform("seed003"), group=10),
+    "race-cars-per-race-v0": Recipe("rankga_seed000", ("normal", RankGAConfig().reach), group=8),
+    "hunt-v0": Recipe("ga_seed004", _uniform("seed004")),
+    "evade-v0": Recipe("ga_seed004", _uniform("seed004")),
+    "rover-route-v0": Recipe("ga_seed002", _uniform("seed002")),
+    "phototaxis-v0": Recipe("ga_seed001_trnn", _uniform("seed001")),
+}
+"""Task id -> its recipe; the tasks ``cmaes`` and ``openai-es`` are registered for."""
+
+
+def make_algorithm(kind: str, recipe: Recipe, n_params: int, rng: np.random.Generator):
+    """The ES ``kind`` (``"cmaes"`` | ``"openai-es"``) with the settings of the module docstring."""
+    x0 = recipe.draw(rng, n_params)
+    s = recipe.spread
+    if kind == "cmaes":
+        pop = recipe.group * math.ceil(default_pop_size(n_params) / recipe.group)
+        return CMAES(n_params, rng, CMAESConfig(pop_size=pop, sigma0=CMAES_SIGMA0 * s), init=x0)
+    if kind == "openai-es":
+        config = OpenAIESConfig(pop_size=OPENAI_ES_POPULATION, sigma=OPENAI_ES_SIGMA * s,
+                                learning_rate=OPENAI_ES_LEARNING_RATE * s)
+        return OpenAIES(n_params, rng, config, init=x0)
+    raise UserError(f"kind={kind!r} is not an evolution strategy; allowed: 'cmaes', 'openai-es'")
+
+
+class ESEpisodeMethod(hm.EpisodeGAMethod):
+    """:class:`baselines.harness_methods.EpisodeGAMethod`'s network, episodes and fitness with an
+    ES; the mean of its distribution is offered to the monitor's evaluations."""
+
+    def __init__(self, name: str, ga: hm.EpisodeGAMethod, algorithm):
+        super().__init__(name, ga.preset, ga.make_network, ga.adapter, ga.env_choices, ga.options)
+        self.make_algorithm = algorithm  # (n_params, rng) -> ask/tell algorithm with .center
+
+    def train(self, task, monitor, seed: int):
+        env = monitor.make_env(**self.env_choices)
+        network = self.make_network()
+        rng = np.random.default_rng(seed)
+        algorithm = self.make_algorithm(network.n_params, rng)
+        monitor.register_controller(lambda: hm.GenomeDriver(network, algorithm.center, self.adapter))
+        while True:  # until the monitor raises TrainingStopped
+            genomes = algorithm.ask()
+            fitness = np.zeros(len(genomes))
+            for i, genome in enumerate(genomes):
+                driver = hm.GenomeDriver(network, genome, self.adapter)
+                for option in self.options:
+                    fitness[i] += self._episode(env, driver, int(rng.integers(2**31)), option)
+            algorithm.tell(fitness)
+
+
+class ESHuntMethod(hm.HuntGAMethod):
+    """:class:`baselines.harness_methods.HuntGAMethod`'s network and epochs against the other
+    side's BBR with an ES; the mean of its distribution is offered to the monitor's evaluations."""
+
+    def __init__(self, name: str, ga: hm.HuntGAMethod, algorithm):
+        super().__init__(ga.population, ga.epochs, ga.network, ga.light_sensors, name)
+        self.make_algorithm = algorithm
+
+    def train(self, task, monitor, seed: int):
+        from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy
+
+        role = task.extra.get("role", "predator")
+        env = monitor.make_env(**({"light_sensors": True} if self.light_sensors else {}))
+        config = env.unwrapped.config
+        n_in = env.observation_space("predator_0").shape[0]
+        network = hm.Recurrent.seed004(n_in=n_in) if self.network == "recurrent" else hm.ModularRecurrent(n_in=n_in)
+        rng = np.random.default_rng(seed)
+        algorithm = self.make_algorithm(network.n_params, rng)
+        monitor.register_controller(lambda: hm.GenomeRobot(network, algorithm.center))
+        epoch = 0
+        while True:
+            genomes = algorithm.ask()
+            fitness = np.zeros(len(genomes))
+            for i, genome in enumerate(genomes):
+                if role == "predator":
+                    policy = TeamPolicy(hm.GenomeRobot(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
+                else:
+                    policy = TeamPolicy(PredatorBBR(config.rod_fov, config.light_sensors), hm.GenomeRobot(network, genome))
+                scores = hm._play_pairing(env, policy, rng, epoch, self.epochs)
+                epoch += self.epochs
+                fitness[i] = scores[0 if role == "predator" else 1]
+            algorithm.tell(fitness)
+
+
+class ESMethod:
+    """``cmaes`` or ``openai-es`` on any task of :data:`TASK_RECIPES`: builds the task's GA
+    method around the ES and trains it."""
+
+    def __init__(self, kind: str):
+        if kind not in ("cmaes", "openai-es"):
+            raise UserError(f"kind={kind!r} is not an evolution strategy; allowed: 'cmaes', 'openai-es'")
+        self.kind = kind
+        self.name = kind
+
+    def settings(self) -> dict:
+        """What decides a run besides the task and seed (part of the run store's key)."""
+        return {"kind": self.kind, "recipes": {task: dataclasses.asdict(r) for task, r in TASK_RECIPES.items()},
+                "cmaes_sigma0": CMAES_SIGMA0, "sep_cma_threshold": SEP_CMA_THRESHOLD,
+                "openai_es": {"pop_size": OPENAI_ES_POPULATION, "sigma": OPENAI_ES_SIGMA,
+                              "learning_rate": OPENAI_ES_LEARNING_RATE, "defaults": dataclasses.asdict(OpenAIESConfig())}}
+
+    def method_for(self, task):
+        """The harness method that trains on ``task`` (its GA's, with this ES)."""
+        task_id = task.id.split("[", 1)[0]
+        if task_id not in TASK_RECIPES:
+            raise UserError(f"method {self.name!r}: task {task.id!r} has no ES recipe; allowed: "
+                            f"{', '.join(TASK_RECIPES)}")
+        recipe = TASK_RECIPES[task_id]
+        ga = getattr(hm, recipe.ga)()
+
+        def algorithm(n_params, rng):
+            return make_algorithm(self.kind, recipe, n_params, rng)
+
+        if isinstance(ga, hm.EpisodeGAMethod):
+            return ESEpisodeMethod(self.name, ga, algorithm)
+        if isinstance(ga, hm.HuntGAMethod):
+            return ESHuntMethod(self.name, ga, algorithm)
+        return hm.NeuroEvolutionMethod(self.name, ga.setup, algorithm, ga._adapter, ga._criteria)
+
+    def train(self, task, monitor, seed: int):
+        self.method_for(task).train(task, monitor, seed)
+
+
+def cmaes() -> ESMethod:
+    return ESMethod("cmaes")
+
+
+def openai_es() -> ESMethod:
+    return ESMethod("openai-es")
+
+
+__all__ = ["ESMethod", "ESEpisodeMethod", "ESHuntMethod", "Recipe", "TASK_RECIPES", "make_algorithm",
+           "cmaes", "openai_es"]

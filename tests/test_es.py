@@ -1,6 +1,8 @@
 """The standard evolution strategies: CMA-ES through the ``cma`` package and OpenAI-ES (Salimans et
 al. 2017) behind the ask/tell interface, and ``cmaes`` / ``openai-es`` through the harness."""
 
+import importlib.metadata
+
 import numpy as np
 import pytest
 
@@ -198,6 +200,8 @@ def test_es_method_runs_through_the_harness_and_is_charged(method, task):
     assert result["stop_reason"] in ("budget", "solved")
     assert result["agent_steps"] >= 1500 and result["episodes"] > 0
     assert result["cost"] > 0 or result["cost_name"] == "cars_destroyed"  # no crash is no cost
+    if method == "cmaes":  # the record names the cma release that ran
+        assert result["provenance"]["packages"]["cma"] == importlib.metadata.version("cma")
 
 
 @pytest.mark.parametrize("method, task", [("cmaes", "phototaxis-v0"), ("openai-es", "rover-route-v0")])
@@ -205,3 +209,14 @@ def test_es_method_is_deterministic(method, task):
     keep = ("cost", "agent_steps", "episodes", "best_progress", "curve", "evaluations", "stop_reason")
     first, second = (run_one(RunSpec(task, method, 3, budget=2500)) for _ in range(2))
     assert {k: first[k] for k in keep} == {k: second[k] for k in keep}
+
+
+def test_es_methods_train_from_the_command_line(capsys):
+    from robo_arena.cli import main
+
+    assert main(["list"]) == 0
+    listing = capsys.readouterr().out
+    assert "cmaes" in listing and "openai-es" in listing
+    assert main(["train", "openai-es", "--task", "phototaxis-v0", "--budget", "800"]) == 0
+    out = capsys.readouterr().out
+    assert "openai-es" in out and "budget" in out

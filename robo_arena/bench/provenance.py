@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 PACKAGES = ("robo-arena", "numpy", "pymunk", "pettingzoo", "gymnasium", "scipy")
-IF_IMPORTED = {"torch": "torch", "stable_baselines3": "stable-baselines3", "distributed": "distributed"}
+IF_IMPORTED = {"torch": "torch", "stable_baselines3": "stable-baselines3", "distributed": "distributed", "cma": "cma"}
 TASK_FIELDS = ("env_module", "env_kwargs", "tunable", "cost", "success", "target", "budget", "extra", "evaluation")
 MAX_DEPTH = 8
 

@@ -56,7 +56,11 @@ class CMAES(EvolutionStrategy):
 
     def __init__(self, n_params, rng, config=None, init=None):
         super().__init__(n_params, rng, config, init)
-        import cma
+        try:
+            import cma
+        except ModuleNotFoundError as error:
+            raise ModuleNotFoundError("CMAES needs the cma package: pip install -e '.[es]' (or pip install "
+                                      "'cma>=4')", name="cma") from error
 
         c = self.config
         self.pop_size = default_pop_size(self.n_params) if c.pop_size is None else int(c.pop_size)

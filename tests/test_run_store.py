@@ -176,7 +176,7 @@ def test_every_record_carries_provenance_and_its_full_configuration():
     assert revision is not None and revision.startswith(head)
     assert record["provenance"]["platform"]["python"] == record["python"]
     run = record["run"]
-    assert run["method_config"] == {"type": "robo_arena.bench.methods:BBRMethod", "n_cars": 1}
+    assert run["method_config"] == {"type": "robo_arena.bench.reference_methods:BBRMethod", "n_cars": 1}
     assert run["task_config"]["env_kwargs"]["track"] == "circuit" and run["budget"] == 3000
     assert record["key"] == store_module.run_key(run)
 

@@ -12,8 +12,9 @@ score the metres they drive to reach the pole car's start.
   parents), lasers7 sensors, discrete actions, an 8-64-64-2 sigmoid network (their 2x64);
   ``ga-seed003-c5``: the same with 5 cars a generation. Fitness is the distance driven, not
   seed 003's survival time ("selects two agents which survives the longest time"): their cars
-  could not stop, ours can, and survival-time selection (tried, with and without counting a
-  car that stops moving as out) breeds cars that crawl or stop before the hairpin.
+  could not stop, ours can, and survival-time selection (with or without counting a car that
+  stops moving as out) breeds cars that crawl or stop before the hairpin
+  (docs/baselines/evolution.md).
 * ``rankga-seed000``: seed 000's RankGA (80 individuals, 8 cars per race), torcs sensors,
   manual gearbox, the 60-10-5 network; ranked by distance, then time. ``rankga-seed000-k1``,
   ``-k2``, ``-k4``, ``-k16``: the same with 1, 2, 4, 16 cars per race (seed 000 Table 4, on

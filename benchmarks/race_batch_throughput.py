@@ -19,11 +19,11 @@ before the clock starts and replayed for each variant, alternating, ``--repeats`
 Variants:
 
 * ``default``: as shipped;
-* ``one space``: all races in one pymunk space, as before 2026-12-15
+* ``one space``: all races in one pymunk space
   (``simulation.RACES_PER_SPACE`` raised above the race count for that run); pymunk's broad
   phase then pairs up the cars of different races that overlap;
 * ``200 m table``: the lasers (50 m) through the torcs rangefinders' culling table instead of
-  their own (:data:`robo_arena.envs.race.track_sensing.SHORT_RANGE`), as before 2026-12-15.
+  their own (:data:`robo_arena.envs.race.track_sensing.SHORT_RANGE`).
 
 Every variant gives the same observations bit for bit (the script checks), so a difference is
 the change alone. Figures: CPU microseconds per live agent-step (medians), and the ratio of

@@ -128,7 +128,7 @@ ACTIVATIONS = {"tanh", "relu"}
 # * n_envs=4 copies x 1 predator = 4 slots, n_steps=512: a rollout of 2048 rows is about ten
 #   200-cycle epochs, so every update sees both start sides (the harness swaps them) and
 #   several captures; batch_size=256, n_epochs=10 (SB3's defaults) reuse these few, costly
-#   rows (the env step, not the update, dominates: about 1 ms a cycle for two robots).
+#   rows (the env step, not the update, dominates the cost of a rollout).
 # * gamma=0.99: a horizon of about 100 cycles, half an epoch, long enough to value a capture
 #   from across the arena (0.6 m at 8 mm a cycle is about 75 cycles).
 # * ent_coef=0.0, net_arch=[64, 64], tanh: SB3's Gaussian defaults; 18 inputs, 2 wheels.

@@ -626,28 +626,28 @@ SCALE: dict[str, tuple[str, str]] = {
         "rankga-seed000-k4 rankga-seed000 rankga-seed000-k16 --seeds 5 --budget 1000000 --executor process "
         "--workers 2 --out results/published/race-cars-per-race-v0; bbr with --seeds 10",
         "5 seeds of 1,000,000 agent-steps per k (10 % of the default 10,000,000; seed 000 ran 10 per k; k = 2 "
-        "to 16 run again on 2026-12-15 after the race-distance fitness fix, k = 1 is unaffected by it): 1-4 "
+        "to 16 run again after the race-distance fitness fix of the changelog, k = 1 is unaffected by it): 1-4 "
         "minutes a run",
     ),
     "race-clean-laps-v0": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 ga-seed003-c5 --seeds 5 "
         "--budget 1000000 --executor process --workers 2 --out results/published/race-clean-laps-v0; ppo "
-        "and bbr with --seeds 10; rankga-seed000 and rankga-seed000-centred with --seeds 5 (added 2026-12-15)",
+        "and bbr with --seeds 10; rankga-seed000 and rankga-seed000-centred with --seeds 5 (added later)",
         "one clean lap instead of 100, and 1,000,000 agent-steps instead of 20,000,000 (a GA run at that "
         "budget takes 2-4 minutes, a PPO run 3); 5 seeds for each GA, 10 for PPO and the BBR",
     ),
     "race-clean-laps-v0-ppo-batched": (
         "robo-arena bench --tasks race-clean-laps-v0 --methods ppo-batched --seeds 5 "
         "--out results/published/race-clean-laps-v0-ppo-batched; seeds 5-9 added with --seeds 10 "
-        "--executor process --workers 2 (2026-12-15, night)",
+        "--executor process --workers 2",
         "the task itself (100 clean laps, the default budget of 20,000,000 agent-steps) for the batched PPO "
         "layout: 4-13 minutes a solved seed, 19 minutes for the one that spent the budget; 10 seeds, as "
         "seed 003 ran its RL (no finding rests on it)",
     ),
     "race-clean-laps-v0-ga-seed003-budget": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 --seeds 5 --executor process "
-        "--workers 2 --out results/published/race-clean-laps-v0-ga-seed003-budget (2026-12-15, late); seeds 5, "
-        "6 and 8 added with --seeds 10, seeds 7 and 9 with the same command on 2026-12-19",
+        "--workers 2 --out results/published/race-clean-laps-v0-ga-seed003-budget; seeds 5, "
+        "6 and 8 added with --seeds 10, seeds 7 and 9 later with the same command",
         "one clean lap within the task's default budget of 20,000,000 agent-steps (Must show 3 of issue 6): "
         "3 to 57 minutes a run, two at a time; 10 seeds, as seed 003 ran (no finding rests on it)",
     ),

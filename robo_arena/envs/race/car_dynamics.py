@@ -128,7 +128,7 @@ class _Constants:
 
 
 _CONSTANTS: dict[CarSpec, _Constants] = {}
-_LAST: list = [None, None]  # the last spec asked for and its constants (hashing a CarSpec costs ~4 us)
+_LAST: list = [None, None]  # the last spec asked for and its constants (hashing a CarSpec costs more than looking it up)
 
 
 def _constants(spec: CarSpec) -> _Constants:

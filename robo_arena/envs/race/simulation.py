@@ -58,10 +58,10 @@ RACE_BITS = 32 - FIRST_RACE_BIT  # colliding races one space can keep apart
 RACES_PER_SPACE = 4
 """Races of a batch that share one pymunk space (each further group of races gets its own).
 pymunk's broad phase pairs every two cars whose boxes overlap, whether or not their filters
-let them collide, and races driven by one policy lie on top of each other. Replaying a
-trained PPO policy through 16 + 4 races (``benchmarks/race_batch_throughput.py``), the space
-steps of a control step cost 146 us in spaces of 4 races against 233 us in one space; a space
-per race costs about as much as 4 to a space, since each space step has a fixed cost.
+let them collide, and races driven by one policy lie on top of each other, so a few races to
+a space keep those pairs few, while every space step has a fixed cost of its own
+(``benchmarks/race_batch_throughput.py`` compares the layouts; docs/baselines/ppo.md has the
+figures).
 """
 
 

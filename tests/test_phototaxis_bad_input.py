@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
+
 from robo_arena import phototaxis_v0
+from robo_arena.errors import UserError
 from tests.env_suite import assert_error_names
 
 
@@ -150,7 +152,6 @@ def test_start_or_light_inside_an_obstacle_is_rejected():
         env.reset(seed=0, options={"light": centre})
 
 
-def test_impossible_layout_raises_a_clear_error():
-    env = phototaxis_v0.parallel_env(n_obstacles=20, arena_width=0.5, arena_height=0.5)
-    with pytest.raises(RuntimeError, match="n_obstacles"):
-        env.reset(seed=0)
+def test_impossible_layout_raises_a_clear_error_at_construction():
+    with pytest.raises(UserError, match="n_obstacles=20.*arena_width"):
+        phototaxis_v0.parallel_env(n_obstacles=20, arena_width=0.5, arena_height=0.5)

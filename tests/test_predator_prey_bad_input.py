@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
+
 from robo_arena import predator_prey_v0
+from robo_arena.errors import UserError
 from tests.env_suite import BAD_WHEEL_ACTIONS, assert_error_names
 
 
@@ -105,7 +107,6 @@ def test_start_inside_a_box_is_rejected():
         env.reset(seed=0, options={"start": {"predator_0": (0.3, 0.162, 0.0), "prey_0": (0.5, 0.3, 0.0)}})
 
 
-def test_impossible_random_arena_raises_a_clear_error():
-    env = predator_prey_v0.parallel_env(arena="random", n_boxes=12, arena_size=0.4, n_predators=4, n_prey=4)
-    with pytest.raises(RuntimeError, match="n_boxes"):
-        env.reset(seed=0)
+def test_impossible_random_arena_raises_a_clear_error_at_construction():
+    with pytest.raises(UserError, match="n_boxes=12.*arena_size"):
+        predator_prey_v0.parallel_env(arena="random", n_boxes=12, arena_size=0.4, n_predators=4, n_prey=4)

@@ -29,7 +29,7 @@ import numpy as np
 
 from robo_arena.envs.phototaxis import sensors
 from robo_arena.envs.phototaxis.config import PhototaxisConfig
-from robo_arena.envs.phototaxis.layout import Layout, make_layout, random_starts
+from robo_arena.envs.phototaxis.layout import Layout, check_layout_fits, draw_run
 from robo_arena.sim import drive
 from robo_arena.sim.robots import check_starts_apart
 
@@ -64,6 +64,7 @@ class PhototaxisSimulation:
         self.obs_size = sensors.N_DISTANCE + sensors.N_LIGHT
         self.steps = 0
         self.layout: Layout | None = None
+        check_layout_fits(config.arena_width, config.arena_height, config.n_obstacles, self.n, spec.radius)
 
     # ------------------------------------------------------------------ reset
     def reset(self, rng: np.random.Generator, starts: np.ndarray | None = None,
@@ -71,11 +72,10 @@ class PhototaxisSimulation:
         """New run: obstacles, light and starts from ``rng``; ``starts`` (n, 3) rows ``x, y,
         heading`` and ``light`` (2,) override the drawn ones (the obstacles are drawn anyway)."""
         config, r = self.config, self.spec.radius
-        layout = make_layout(config.arena_width, config.arena_height, config.n_obstacles, r, rng)
-        if light is not None:
-            layout = Layout(layout.width, layout.height, layout.boxes, np.asarray(light, np.float64))
-            self._check_light(layout)
-        pose = random_starts(layout, self.n, r, rng) if starts is None else np.asarray(starts, np.float64)
+        layout, pose = draw_run(config.arena_width, config.arena_height, config.n_obstacles, self.n, r, rng,
+                                light=light, draw_starts=starts is None, check_light=self._check_light)
+        if starts is not None:
+            pose = np.asarray(starts, np.float64)
         if starts is not None:
             self._check_starts(layout, pose)
         self.layout = layout

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robo_arena.envs.predator_prey import sensors
-from robo_arena.envs.predator_prey.arenas import Arena, make_arena, start_slots
+from robo_arena.envs.predator_prey.arenas import Arena, check_random_arena_fits, make_arena, start_slots
 from robo_arena.envs.predator_prey.config import PredatorPreyConfig
 from robo_arena.sim import drive
 from robo_arena.sim.robots import NO_COLLISION, build_robot_space, check_starts_apart
@@ -46,6 +46,9 @@ class PredatorPreySimulation:
         self.config = config
         self.spec = spec
         self.n_predators, self.n_prey = config.n_predators, config.n_prey
+        if config.arena == "random":
+            check_random_arena_fits(config.arena_size, config.n_boxes, config.n_predators, config.n_prey,
+                                    spec.radius, config.start_jitter)
         self.n = self.n_predators + self.n_prey
         self.is_predator = np.arange(self.n) < self.n_predators
         self.agent_names = [f"predator_{i}" for i in range(self.n_predators)] + [

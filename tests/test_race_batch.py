@@ -143,8 +143,8 @@ def test_vec_env_races_restart_alone_and_count_as_simulation_calls():
     assert venv.sim.race_steps[1] == 0 and venv.sim.race_steps[0] > 0
     assert venv.live.all() and dones[2:4].all() and not dones[[0, 1, 4, 5]].any()
     assert simulation_calls() > calls + 1
-    with pytest.raises(ValueError, match="outside MultiDiscrete"):
-        venv.step_async(np.full((6, 2), 3))
+    with pytest.raises(ValueError, match="slot 0 contains NaN"):
+        venv.step_async(np.full((6, 2), np.nan))
         venv.step_wait()
 
 

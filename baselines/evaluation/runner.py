@@ -27,8 +27,12 @@ file, then ``os.replace``d): one ``.npz`` through :func:`baselines.evolution.sav
 ``state_dict()``, the evaluator, the seed, the number of evaluations, the learning curve and
 the hall of fame (each generation's champion). ``checkpoint_dir/run.json`` is a readable
 summary, also replaced atomically. A run started on a directory that holds a checkpoint
-resumes from it; a checkpoint of another run (other seed, evaluator or algorithm) or a
-corrupt one raises ValueError.
+resumes from it. A checkpoint of another run (another seed, evaluator setting, algorithm or
+algorithm setting such as the population size; only ``n_generations``, the target, may grow)
+raises UserError naming each changed setting with its old and new value; a damaged one (empty,
+truncated, bit-flipped, missing keys, wrong shapes) raises UserError naming the file and what is
+wrong; a ``run.json`` without its ``checkpoint.npz`` raises UserError rather than starting afresh.
+Checkpoints are read with ``allow_pickle=False``.
 """
 
 from __future__ import annotations
@@ -47,10 +51,13 @@ from baselines.evaluation.executors import SerialExecutor, n_workers_of
 from baselines.evaluation.race import EvaluationResult, RaceEvaluator
 from baselines.evolution import RankGA, load_checkpoint, save_checkpoint
 from baselines.evolution.base import lex_better
+from robo_arena.errors import UserError
 
 CHECKPOINT_FORMAT = "robo_arena.evaluation.run"
 CHECKPOINT_VERSION = 1
 CHECKPOINT_NAME = "checkpoint.npz"
+SUMMARY_NAME = "run.json"
+RESUMABLE_SETTINGS = ("n_generations",)  # algorithm settings a resumed run may change
 CURVE_FIELDS = ("generation", "evaluations", "best", "mean", "worst", "best_so_far", "max_laps",
                 "max_clean_laps", "crashed", "env_steps", "agent_steps", "wall_s")
 
@@ -126,6 +133,10 @@ def run_evolution(algorithm, evaluator: RaceEvaluator, generations: int, seed: i
     if path is not None and path.exists():
         state.load(path)
         resumed_from = algorithm.generation
+    elif path is not None and path.with_name(SUMMARY_NAME).exists():
+        raise UserError(f"{path.with_name(SUMMARY_NAME)} records a run but {path} is missing; restore the "
+                        f"checkpoint to resume, or delete {SUMMARY_NAME} (or choose another checkpoint "
+                        "directory) to start afresh")
     bar = _progress_bar(progress, generations, algorithm.generation)
     start = time.perf_counter() - (state.curve["wall_s"][-1] if state.curve["wall_s"] else 0.0)
     for _ in range(10**9):  # capped by generations: every iteration is one evaluation
@@ -156,11 +167,78 @@ def run_evolution(algorithm, evaluator: RaceEvaluator, generations: int, seed: i
 def load_run(checkpoint_dir) -> dict:
     """The raw checkpoint dict of a run directory (for reports); ValueError when it is not one."""
     path = Path(checkpoint_dir) / CHECKPOINT_NAME
-    d = load_checkpoint(path)
-    if not isinstance(d, dict) or d.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: not a robo_arena evolution-run checkpoint (format {d.get('format')!r} "
-                         f"if a dict, want {CHECKPOINT_FORMAT!r})")
+    return read_run_checkpoint(path)
+
+
+def read_run_checkpoint(path: Path) -> dict:
+    """The checkpoint dict at ``path``, its layout checked; UserError naming the file and what is
+    wrong for a missing, empty, truncated or bit-flipped file, missing keys or wrong shapes."""
+    if not path.exists():
+        raise UserError(f"{path}: no such checkpoint")
+    if path.stat().st_size == 0:
+        raise UserError(f"{path}: the checkpoint is empty (0 bytes); delete it or restore it")
+    try:
+        d = load_checkpoint(path)
+    except Exception as error:  # zip, zlib, JSON and numpy errors of a damaged file
+        raise UserError(f"{path}: the checkpoint is damaged (truncated or corrupted: "
+                        f"{type(error).__name__}: {error}); delete it or restore it") from error
+    if not isinstance(d, dict) or d.get("format") != CHECKPOINT_FORMAT or d.get("version") != CHECKPOINT_VERSION:
+        got = (d.get("format"), d.get("version")) if isinstance(d, dict) else type(d).__name__
+        raise UserError(f"{path}: not a robo_arena evolution-run checkpoint (format/version {got!r}, want "
+                        f"{(CHECKPOINT_FORMAT, CHECKPOINT_VERSION)!r})")
+    problem = _layout_problem(d)
+    if problem:
+        raise UserError(f"{path}: the checkpoint is damaged: {problem}; delete it or restore it")
     return d
+
+
+def _layout_problem(d: dict) -> str | None:
+    """What is wrong with the layout of a run checkpoint dict, or None."""
+    need = {"seed": int, "evaluator": dict, "algorithm": dict, "counters": dict, "curve": dict,
+            "hall_of_fame": dict, "best": dict, "best_so_far": (int, float)}
+    for key, kind in need.items():
+        if key not in d:
+            return f"key {key!r} is missing"
+        if not isinstance(d[key], kind) or isinstance(d[key], bool):
+            return f"{key!r} is a {type(d[key]).__name__}"
+    for key in ("n_evaluations", "evaluated", "env_steps", "agent_steps"):
+        value = d["counters"].get(key)
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            return f"counters[{key!r}] is {value!r}, not a whole number >= 0"
+    lengths = set()
+    for name in CURVE_FIELDS:
+        values = d["curve"].get(name)
+        if not isinstance(values, np.ndarray) or values.ndim != 1:
+            return f"curve[{name!r}] is missing or not a 1-d array"
+        lengths.add(len(values))
+    hof = d["hall_of_fame"]
+    for key, ndim in (("genomes", 2), ("fitness", 1), ("criteria", 2), ("generation", 1)):
+        value = hof.get(key)
+        if not isinstance(value, np.ndarray) or value.ndim != ndim:
+            return f"hall_of_fame[{key!r}] is missing or not a {ndim}-d array"
+        lengths.add(len(value))
+    if len(lengths) != 1:
+        return f"the curve and hall of fame hold different numbers of generations {sorted(lengths)}"
+    n_params = d["algorithm"].get("n_params")
+    if not isinstance(n_params, int) or hof["genomes"].shape[1] != n_params:
+        return f"hall_of_fame genomes have shape {hof['genomes'].shape}, the algorithm n_params={n_params!r}"
+    algorithm = d["algorithm"]
+    for key in ("population", "pending", "init", "best_genome"):
+        value = algorithm.get(key)
+        if isinstance(value, np.ndarray) and (value.ndim not in (1, 2) or value.shape[-1] != n_params):
+            return f"the algorithm's {key} has shape {value.shape}, genomes of n_params={n_params}"
+    population, fitness = algorithm.get("population"), algorithm.get("fitness")
+    pop_size = (algorithm.get("config") or {}).get("pop_size")
+    if isinstance(population, np.ndarray) and pop_size is not None and len(population) != pop_size:
+        return f"the algorithm's population has {len(population)} genomes, its pop_size is {pop_size}"
+    if isinstance(population, np.ndarray) and isinstance(fitness, np.ndarray) and len(fitness) != len(population):
+        return f"the algorithm's fitness has {len(fitness)} rows for {len(population)} genomes"
+    best = d["best"]
+    if set(best) != {"genome", "fitness", "criteria"}:
+        return f"'best' has keys {sorted(best)}, want ['criteria', 'fitness', 'genome']"
+    if best["genome"] is not None and (not isinstance(best["genome"], np.ndarray) or best["genome"].shape != (n_params,)):
+        return f"best genome has shape {np.shape(best['genome'])}, want ({n_params},)"
+    return None
 
 
 def _progress_bar(progress: bool, total: int, initial: int):
@@ -259,27 +337,20 @@ class _RunState:
         os.replace(tmp_json, path.with_name("run.json"))
 
     def load(self, path: Path) -> None:
-        try:
-            d = load_checkpoint(path)
-        except ValueError as error:
-            raise ValueError(f"{path} is corrupt or not a checkpoint ({error}); delete it or choose another "
-                             "checkpoint directory") from error
-        if not isinstance(d, dict) or d.get("format") != CHECKPOINT_FORMAT or d.get("version") != CHECKPOINT_VERSION:
-            got = (d.get("format"), d.get("version")) if isinstance(d, dict) else type(d).__name__
-            raise ValueError(f"{path} is not a robo_arena evolution-run checkpoint (format/version {got!r}, want "
-                             f"{(CHECKPOINT_FORMAT, CHECKPOINT_VERSION)!r})")
+        d = read_run_checkpoint(path)
         problems = []
         if d["seed"] != self.seed:
-            problems.append(f"seed {d['seed']} != {self.seed}")
-        if not self._same_evaluator(d["evaluator"]):
-            problems.append(f"evaluator {d['evaluator']} != {self.evaluator.to_dict()}")
+            problems.append(f"seed: {d['seed']} in the checkpoint, {self.seed} now")
+        problems += self._changed_evaluator(d["evaluator"])
+        problems += self._changed_algorithm(d["algorithm"])
         if problems:
-            raise ValueError(f"{path} belongs to another run ({'; '.join(problems)}); choose another "
-                             "checkpoint directory to start a new run")
+            raise UserError(f"{path} belongs to another run ({'; '.join(problems)}); rerun with the old "
+                            "settings to resume, or choose another checkpoint directory to start a new run")
         try:
             self.algorithm.load_state_dict(d["algorithm"])
-        except (ValueError, KeyError, TypeError) as error:
-            raise ValueError(f"{path} belongs to another run: {error}") from error
+        except Exception as error:  # a damaged algorithm state: keys, shapes or types
+            raise UserError(f"{path}: the checkpoint's algorithm state is damaged "
+                            f"({type(error).__name__}: {error}); delete it or restore it") from error
         counters = d["counters"]
         self.n_evaluations, self.evaluated = int(counters["n_evaluations"]), int(counters["evaluated"])
         self.env_steps, self.agent_steps = int(counters["env_steps"]), int(counters["agent_steps"])
@@ -293,15 +364,29 @@ class _RunState:
                      "criteria": None if best["criteria"] is None else np.asarray(best["criteria"], np.float64)}
         self.best_so_far = float(d["best_so_far"])
 
-    def _same_evaluator(self, saved: dict) -> bool:
-        """The checkpoint's evaluator is this run's; fields added since it was written take
-        their defaults (a checkpoint without ``inputs`` raced ``inputs="unit"``)."""
-        if saved == self.evaluator.to_dict():
-            return True
+    def _changed_evaluator(self, saved: dict) -> list[str]:
+        """``"name: old in the checkpoint, new now"`` for each evaluator setting that differs;
+        fields added since the checkpoint was written take their defaults (a checkpoint without
+        ``inputs`` raced ``inputs="unit"``)."""
+        now = self.evaluator.to_dict()
+        if saved == now:
+            return []
         try:
-            return type(self.evaluator).from_dict(saved).to_dict() == self.evaluator.to_dict()
-        except (TypeError, ValueError, AttributeError):
-            return False
+            saved = type(self.evaluator).from_dict(saved).to_dict()
+        except (TypeError, ValueError, AttributeError) as error:
+            return [f"evaluator: {saved} in the checkpoint ({error}), {now} now"]
+        return _differences("evaluator", saved, now)
+
+    def _changed_algorithm(self, saved: dict) -> list[str]:
+        now = self.algorithm.state_dict()
+        if saved.get("algorithm") != now["algorithm"] or saved.get("n_params") != now["n_params"]:
+            return [f"algorithm: {saved.get('algorithm')}(n_params={saved.get('n_params')}) in the checkpoint, "
+                    f"{now['algorithm']}(n_params={now['n_params']}) now"]
+        config = saved.get("config")
+        if not isinstance(config, dict):
+            return [f"algorithm config: {config!r} in the checkpoint"]
+        keep = {k: v for k, v in config.items() if k not in RESUMABLE_SETTINGS}
+        return _differences("", keep, {k: v for k, v in now["config"].items() if k not in RESUMABLE_SETTINGS})
 
     def result(self, resumed_from) -> RunResult:
         d = self._dict()
@@ -310,6 +395,17 @@ class _RunState:
             curve=d["curve"], hall_of_fame=d["hall_of_fame"], generation=self.algorithm.generation,
             n_evaluations=self.n_evaluations, resumed_from=resumed_from,
         )
+
+
+def _differences(prefix: str, old: dict, new: dict) -> list[str]:
+    """``"name: old in the checkpoint, new now"`` for every key whose value differs (lists and
+    tuples compare equal)."""
+    def plain(value):
+        return list(value) if isinstance(value, tuple) else value
+
+    names = sorted(set(old) | set(new))
+    return [f"{prefix + '.' if prefix else ''}{name}: {old.get(name)!r} in the checkpoint, {new.get(name)!r} now"
+            for name in names if plain(old.get(name)) != plain(new.get(name))]
 
 
 def _best_row(told: np.ndarray) -> int:

@@ -76,13 +76,17 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from robo_arena.envs.race.env import RaceEnv, action_controls, car_infos
 from robo_arena.envs.race.simulation import RaceSimulation
+from robo_arena.errors import UserError
+from robo_arena.sim.validation import check_action_rows, check_seed
+
+MAX_RACES = 4096  # n_races + spare_races of one batch
 
 
 class RaceVecEnv(VecEnv):
     """``n_races`` copies of ``race_v0(**env_kwargs)`` as one batched race, one slot per car.
 
     :param env_kwargs: keyword arguments of ``race_v0.parallel_env`` (checked by it).
-    :param n_races: env copies (races) that hold slots, at least 1.
+    :param n_races: env copies (races) that hold slots, at least 1; n_races + spare_races at most MAX_RACES.
     :param spare_races: extra races without slots (slot recycling; default 0: off). A car
         that ends frees its slot; as soon as ``n_cars`` slots are free and a race is idle,
         that race starts anew with its cars in the lowest free slots.
@@ -103,7 +107,10 @@ class RaceVecEnv(VecEnv):
             raise ValueError("RaceVecEnv: render_mode must be None (a batch of races has no single picture)")
         for name, value, low in (("n_races", n_races, 1), ("spare_races", spare_races, 0)):
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
-                raise ValueError(f"RaceVecEnv: {name}={value!r}; must be an integer >= {low}")
+                raise UserError(f"RaceVecEnv: {name}={value!r}; must be an integer >= {low}")
+        if n_races + spare_races > MAX_RACES:
+            raise UserError(f"RaceVecEnv: n_races={n_races} + spare_races={spare_races} is more than one batch "
+                            f"holds; allowed: n_races + spare_races <= {MAX_RACES}")
         if simulation is None:
             self.prototype = RaceEnv(**env_kwargs)  # validates the arguments and builds the spaces
             self.sim = RaceSimulation(self.prototype.config, n_races=n_races + spare_races)  # checks the track
@@ -142,8 +149,6 @@ class RaceVecEnv(VecEnv):
             pairs = np.stack(np.meshgrid(*map(np.arange, act_space.nvec), indexing="ij"), axis=-1).reshape(-1, 2)
             self._pair_controls = action_controls("discrete", pairs)
             self._pair_weights = np.array([act_space.nvec[1], 1])  # (steer, throttle) -> its row
-        else:
-            self._low, self._high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
         self.live = np.zeros(self.num_envs, dtype=bool)  # slot has a car that acts next step
         self.step_live = np.ones(self.num_envs, dtype=bool)  # slot's last transition was real
         self.slot_car = np.arange(self.num_envs)  # the car (simulation row) in each slot; -1: free
@@ -165,6 +170,7 @@ class RaceVecEnv(VecEnv):
 
     def seed(self, seed: int | None = None) -> list[int | None]:
         """Seed the next ``reset()`` (one generator for every race); returns the per-slot seeds."""
+        seed = check_seed(seed, "RaceVecEnv")
         if seed is None:
             seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
         self._seed = seed
@@ -205,28 +211,15 @@ class RaceVecEnv(VecEnv):
         """SB3's (num_envs, action) array -> the simulation's (n, 4) controls (0 for cars
         without a live slot)."""
         if actions.shape != (self.num_envs, *self.action_space.shape):
-            raise ValueError(
+            raise UserError(
                 f"RaceVecEnv: actions have shape {actions.shape}; expected {(self.num_envs, *self.action_space.shape)}"
             )
         every_car = self.restart == "car"  # every slot live, slot s holds car s
-        batch = actions if every_car else actions[live]
+        slots = None if every_car else np.flatnonzero(live)
+        batch = check_action_rows(actions if every_car else actions[live], self.action_space,
+                                  lambda i: f"slot {i if slots is None else int(slots[i])}")
         if self.discrete:
-            bad = (batch < 0) | (batch >= self.action_space.nvec)
-            if bad.any():
-                slot = int(np.flatnonzero(live)[np.flatnonzero(bad.any(axis=1))[0]])
-                raise ValueError(
-                    f"RaceVecEnv: action {actions[slot].tolist()} of slot {slot} is outside MultiDiscrete"
-                    f"({self.action_space.nvec.tolist()})"
-                )
-        else:
-            batch = np.asarray(batch, dtype=np.float64)
-            finite = np.isfinite(batch).all(axis=1)
-            if not finite.all():
-                slot = int(np.flatnonzero(live)[np.flatnonzero(~finite)[0]])
-                raise ValueError(f"RaceVecEnv: action of slot {slot} is not finite: {actions[slot].tolist()}")
-            batch = np.clip(batch, self._low, self._high)
-        if self.discrete:
-            pair = batch.astype(np.intp, copy=False) @ self._pair_weights
+            pair = batch.astype(np.intp) @ self._pair_weights
             rows = self._pair_controls[pair]
         else:
             rows = action_controls(self.config.action_type, batch)

@@ -29,7 +29,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
-from robo_arena.sim.validation import check_action_batch
+from robo_arena.sim.validation import check_action_batch, check_seed
 
 
 _calls_in_process = 0  # accepted resets and steps of every SimulationEnv in this process
@@ -72,7 +72,9 @@ class SimulationEnv(ParallelEnv):
         return self.metadata["name"]
 
     def _seed(self, seed: int | None) -> None:
-        """Reseed on ``reset(seed=s)``; a reset without a seed continues the generator."""
+        """Reseed on ``reset(seed=s)``; a reset without a seed continues the generator.
+        A seed that is not None or a whole number >= 0 raises UserError (see :func:`check_seed`)."""
+        seed = check_seed(seed, self._name)
         if seed is not None or not self._has_reset:
             self.np_random, _ = seeding.np_random(seed)
         self._has_reset = True

@@ -15,6 +15,10 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from robo_arena.errors import UserError
+
+REAL_KINDS = "iuf"  # numpy dtype kinds an action may have: signed, unsigned integers and floats
+
 
 def config_from_kwargs(config_class: type, kwargs: Mapping[str, Any], owner: str):
     """Build the dataclass ``config_class`` from keyword arguments, rejecting unknown names.
@@ -64,6 +68,64 @@ def _check_bounds(name: str, value: Any, low: float | None, high: float | None) 
         lo = "-inf" if low is None else low
         hi = "inf" if high is None else high
         raise ValueError(f"{name}={value!r} is out of range; allowed: {lo} to {hi}")
+
+
+def check_seed(seed: Any, owner: str) -> int | None:
+    """``reset(seed=...)``: None, or a whole number >= 0 (a Python or numpy integer), as an int.
+
+    UserError naming ``seed``, the value and what is allowed for a bool, a negative number, a
+    float, a string or anything else (gymnasium's own check refuses numpy integers and takes
+    ``True`` as 1).
+    """
+    if seed is None:
+        return None
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)) and seed >= 0:
+        return int(seed)
+    raise UserError(f"{owner}: seed={seed!r} ({type(seed).__name__}) is not allowed; allowed: None or a "
+                    "whole number >= 0 (int or numpy integer)")
+
+
+def real_array(value: Any, what: str) -> np.ndarray:
+    """``value`` as a float64 array; UserError naming ``what`` unless it holds real numbers (ints
+    or floats: no bools, complex numbers, strings or objects)."""
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError) as error:
+        raise UserError(f"{what} is not numeric: {value!r}") from error
+    if array.dtype.kind not in REAL_KINDS:
+        shown = repr(value) if array.size <= 8 else f"an array of shape {array.shape}"
+        raise UserError(f"{what} must be real numbers (int or float), got {array.dtype} values: {shown}")
+    return array.astype(np.float64, copy=False)
+
+
+def clip_to_space(batch: np.ndarray, space: spaces.Space) -> np.ndarray:
+    """Finite float64 actions (any leading shape) into ``space``: clipped to a Box; rounded to the
+    nearest integer (``np.rint``, halves to even) and clipped for MultiDiscrete and Discrete."""
+    if isinstance(space, spaces.Box):
+        return np.minimum(np.maximum(batch, space.low), space.high)
+    if isinstance(space, spaces.MultiDiscrete):
+        return np.minimum(np.maximum(np.rint(batch), 0), space.nvec - 1)
+    if isinstance(space, spaces.Discrete):
+        return np.minimum(np.maximum(np.rint(batch), space.start), space.start + space.n - 1)
+    raise TypeError(f"unsupported action space {space!r}")
+
+
+def check_action_rows(actions: Any, space: spaces.Space, row_name) -> np.ndarray:
+    """(k, *space.shape) actions, one row per agent, as float64 clipped to ``space`` (see
+    :func:`clip_to_space`); ``row_name(i)`` names row i in errors ("agent 'car_0'", "slot 3").
+
+    UserError for actions that are not real numbers, a wrong shape, or a row with NaN or
+    infinity. The one path of race_v0 (through :func:`check_action_batch`) and of the batched
+    race (:class:`~baselines.ppo.race_vec_env.RaceVecEnv`).
+    """
+    batch = real_array(actions, "actions")
+    if batch.ndim != 1 + len(space.shape) or batch.shape[1:] != space.shape:
+        raise UserError(f"actions have shape {batch.shape}; expected (rows, *{space.shape})")
+    finite = np.isfinite(batch.reshape(len(batch), -1)).all(axis=1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        raise UserError(f"action of {row_name(i)} contains NaN or infinity: {batch[i].tolist()}")
+    return clip_to_space(batch, space)
 
 
 def check_reset_options(options: Any, allowed: tuple[str, ...], owner: str, cutoff: float) -> None:
@@ -121,7 +183,8 @@ def check_actions(
     * an agent that is not one of ``all_agents`` raises KeyError;
     * an agent that is no longer alive raises ValueError;
     * every live agent needs an action (ValueError lists the missing ones);
-    * a wrong shape, NaN or infinity raises ValueError naming the agent;
+    * an action that is not real numbers (bool, complex, string or object values), a wrong
+      shape, NaN or infinity raises UserError (a ValueError) naming the agent;
     * finite values outside a Box are clipped to it; MultiDiscrete / Discrete values are
       rounded to the nearest integer and clipped to the valid range.
     """
@@ -157,41 +220,23 @@ def check_action_batch(
     if len(actions) != len(live_agents) or any(agent not in actions for agent in live_agents):
         check_actions(actions, live_agents, all_agents, {agent: space for agent in all_agents})
     try:
-        batch = np.array([actions[agent] for agent in live_agents], dtype=np.float64)
-    except (TypeError, ValueError):
-        batch = None
-    expected = (len(live_agents), *space.shape)
-    if batch is None or batch.shape != expected or not np.isfinite(batch).all():
+        return check_action_rows([actions[agent] for agent in live_agents], space, str)
+    except UserError:  # the per-agent checks name the agent
         clipped = check_actions(actions, live_agents, all_agents, {agent: space for agent in all_agents})
+        expected = (len(live_agents), *space.shape)
         return np.array([clipped[agent] for agent in live_agents], dtype=np.float64).reshape(expected)
-    if isinstance(space, spaces.Box):
-        return np.minimum(np.maximum(batch, space.low), space.high)
-    if isinstance(space, spaces.MultiDiscrete):
-        return np.minimum(np.maximum(np.rint(batch), 0), space.nvec - 1)
-    if isinstance(space, spaces.Discrete):
-        return np.minimum(np.maximum(np.rint(batch), space.start), space.start + space.n - 1)
-    raise TypeError(f"unsupported action space {space!r}")
 
 
 def _clip_action(agent: str, action: Any, space: spaces.Space) -> np.ndarray:
-    try:
-        array = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"action for agent {agent!r} is not numeric: {action!r}") from error
+    array = real_array(action, f"action for agent {agent!r}")
     expected_shape = space.shape if space.shape else ()
     if array.shape != expected_shape:
         if array.size == int(np.prod(expected_shape)) and array.ndim <= 1 and len(expected_shape) <= 1:
             array = array.reshape(expected_shape)
         else:
-            raise ValueError(
+            raise UserError(
                 f"action for agent {agent!r} has shape {array.shape}; expected {expected_shape}"
             )
     if not np.isfinite(array).all():
-        raise ValueError(f"action for agent {agent!r} contains NaN or infinity: {array.tolist()}")
-    if isinstance(space, spaces.Box):
-        return np.minimum(np.maximum(array, space.low), space.high)
-    if isinstance(space, spaces.MultiDiscrete):
-        return np.minimum(np.maximum(np.rint(array), 0), space.nvec - 1)
-    if isinstance(space, spaces.Discrete):
-        return np.clip(np.rint(array), space.start, space.start + space.n - 1)
-    raise TypeError(f"unsupported action space {space!r} for agent {agent!r}")
+        raise UserError(f"action for agent {agent!r} contains NaN or infinity: {array.tolist()}")
+    return clip_to_space(array, space)

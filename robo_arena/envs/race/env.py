@@ -10,7 +10,7 @@ from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.rendering import RaceRenderer
 from robo_arena.envs.race.simulation import RaceSimulation
 from robo_arena.sim.parallel_env import SimulationEnv
-from robo_arena.sim.validation import check_action_batch, config_from_kwargs
+from robo_arena.sim.validation import check_action_batch, check_reset_options, config_from_kwargs
 
 # Discrete actions (seed 003): steer {none, right, left} x throttle {none, accelerate, decelerate}.
 DISCRETE_STEER = np.array([0.0, -1.0, 1.0])
@@ -40,8 +40,10 @@ class RaceEnv(SimulationEnv):
     The clutch of seed 000 is left out (the paper fixed it to 0).
     ``action_type="discrete"``: ``MultiDiscrete([3, 3])``: steer {0 none, 1 right, 2 left} x
     throttle {0 none, 1 accelerate, 2 decelerate (full brake)} (seed 003).
-    Finite out-of-range values are clipped to the space; NaN, infinity or a wrong shape raise
-    ``ValueError`` naming the agent. Every live agent needs an action each step.
+    Finite out-of-range values are clipped to the space, discrete ones rounded to the nearest
+    integer first (1.6 is 2); NaN, infinity, a wrong shape or values that are not real numbers
+    (bool, complex, string) raise ``ValueError`` naming the agent; the batched race
+    (``RaceVecEnv``) checks its actions with the same function. Every live agent needs an action each step.
 
     ## Observation Space
     ``sensors="torcs"`` (default): ``Box(float32, (60,))``, seed 000 Table 2:
@@ -141,6 +143,8 @@ class RaceEnv(SimulationEnv):
         self.state_space = spaces.Box(-np.inf, np.inf, (config.n_cars * 6,), dtype=np.float32)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
+        if options is not None:  # race_v0 has no reset options; a non-dict is refused as elsewhere
+            check_reset_options(options, (), "race_v0", cutoff=0.75)
         self._seed(seed)
         self.sim.reset(self.np_random)
         self.agents = list(self.possible_agents)

@@ -11,16 +11,26 @@ Sub-commands so far:
   results directory; given a directory of grids (``results/``, whose ``published/`` folder holds
   the committed grids and studies) it rebuilds each grid's report and the results page
   ``docs/results.md`` (``--page``) with the papers' findings.
+
+Every argument is checked before any compute starts (:mod:`robo_arena.cli_args`: numbers,
+output paths and whether they can be written, task and method names, environment arguments).
+A user error (:class:`~robo_arena.errors.UserError`) prints one line ``robo-arena: error: ...``
+and exits with status 2; ``--debug`` shows its full traceback and cause instead. Any other
+exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from robo_arena.cli_args import check_output_dir, check_output_file, number, whole_number
+from robo_arena.errors import UserError
 
 # environment -> (module, play's default arguments); the BBR of each: baselines.bbr.BBR_CONTROLLERS
 PLAYABLE = {
@@ -47,12 +57,24 @@ def _argument(text: str) -> tuple[str, object]:
         return name, value
 
 
+@contextlib.contextmanager
+def _as_user_error(prefix: str):
+    """Turn the ValueError / TypeError of an argument check into a UserError starting with ``prefix``."""
+    try:
+        yield
+    except UserError:
+        raise
+    except (ValueError, TypeError) as error:
+        raise UserError(f"{prefix}{error}") from error
+
+
 def _make_env(args):
     import importlib
 
     module, defaults = PLAYABLE[args.env]
     kwargs = {**defaults, **dict(args.set)}
-    return importlib.import_module(module).parallel_env(**kwargs, render_mode="rgb_array")
+    with _as_user_error(f"{args.env} with --set {kwargs}: " if args.set else f"{args.env}: "):
+        return importlib.import_module(module).parallel_env(**kwargs, render_mode="rgb_array")
 
 
 def _controller(name: str, env_name: str, env):
@@ -80,9 +102,7 @@ def _outcome(info: dict) -> str:
 def play(args) -> int:
     import imageio.v2 as imageio
 
-    out = Path(args.out)
-    if out.suffix.lower() not in (".gif", ".mp4"):
-        raise SystemExit(f"--out must end in .gif or .mp4, got {out.name!r}")
+    out = check_output_file(args.out, "--out", (".gif", ".mp4"))
     env = _make_env(args)
     controller = _controller(args.controller, args.env, env)
     observations, infos = env.reset(seed=args.seed)
@@ -136,26 +156,25 @@ def list_environments(args) -> int:
     return 0
 
 
-def _at_least(value: int, low: int, option: str) -> None:
-    if value < low:
-        raise ValueError(f"{option} {value} is not allowed; allowed: a whole number >= {low}")
+def _checked_specs(specs):
+    """``specs``, each checked (:meth:`RunSpec.check`: task, method, seed, budget, target)."""
+    for spec in specs:
+        with _as_user_error(""):
+            spec.check()
+    return specs
 
 
 def bench(args) -> int:
     from robo_arena.bench.grid import RunSpec, run_grid
     from robo_arena.bench.report import write_report
 
-    _at_least(args.seeds, 1, "--seeds")
-    _at_least(args.first_seed, 0, "--first-seed")
-    if args.workers is not None:
-        _at_least(args.workers, 1, "--workers")
-
-    specs = [
+    check_output_dir(args.out, "--out")
+    specs = _checked_specs([
         RunSpec(task, method, seed, budget=args.budget, target=args.target)
         for task in args.tasks
         for method in args.methods
         for seed in range(args.first_seed, args.first_seed + args.seeds)
-    ]
+    ])
     started = time.perf_counter()
     results = run_grid(specs, args.out, executor=args.executor, n_workers=args.workers)
     report = write_report(args.out)
@@ -167,7 +186,8 @@ def bench(args) -> int:
 def train(args) -> int:
     from robo_arena.bench.grid import RunSpec, run_one
 
-    result = run_one(RunSpec(args.task, args.method, args.seed, budget=args.budget, target=args.target))
+    (spec,) = _checked_specs([RunSpec(args.task, args.method, args.seed, budget=args.budget, target=args.target)])
+    result = run_one(spec)
     curve = result.pop("curve")
     for key, value in result.items():
         print(f"{key:>14}: {value}")
@@ -198,6 +218,8 @@ def report(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="robo-arena", description="robo_arena environments and baselines")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback (and its cause) of a user error instead of one line")
     commands = parser.add_subparsers(dest="command", required=True)
 
     listing = commands.add_parser("list", help="list the registered environments")
@@ -208,30 +230,32 @@ def build_parser() -> argparse.ArgumentParser:
     playing.add_argument("--controller", choices=CONTROLLERS, default="bbr", help="who drives (default: bbr)")
     playing.add_argument("--set", type=_argument, action="append", default=[], metavar="NAME=VALUE",
                          help="an environment argument (repeatable), e.g. --set n_cars=2 --set track=oval")
-    playing.add_argument("--steps", type=int, default=3000, help="steps to play at most")
-    playing.add_argument("--seed", type=int, default=0, help="reset seed")
-    playing.add_argument("--frame-every", type=int, default=4, help="keep every k-th frame")
+    playing.add_argument("--steps", type=whole_number(1), default=3000, help="steps to play at most")
+    playing.add_argument("--seed", type=whole_number(0), default=0, help="reset seed")
+    playing.add_argument("--frame-every", type=whole_number(1), default=4, help="keep every k-th frame")
     playing.add_argument("--out", default="race.gif", help="output file (.gif or .mp4)")
     playing.set_defaults(func=play)
 
     training = commands.add_parser("train", help="train one method on one task with one seed")
     training.add_argument("method", help="method name (see `list`)")
     training.add_argument("--task", default="race-clean-laps-v0", help="task id (see `list`)")
-    training.add_argument("--seed", type=int, default=0, help="seed")
-    training.add_argument("--budget", type=int, default=None, help="agent-steps (default: the task's)")
-    training.add_argument("--target", type=float, default=None, help="a smaller success target for quick runs")
+    training.add_argument("--seed", type=whole_number(0, 2**32 - 1), default=0, help="seed")
+    training.add_argument("--budget", type=whole_number(1), default=None, help="agent-steps (default: the task's)")
+    training.add_argument("--target", type=number(), default=None,
+                          help="a smaller success target for quick runs")
     training.set_defaults(func=train)
 
     benching = commands.add_parser("bench", help="run a grid of methods x tasks x seeds and write the report")
     benching.add_argument("--tasks", nargs="+", default=["race-clean-laps-v0"], help="task ids (see `list`)")
     benching.add_argument("--methods", nargs="+", default=["bbr", "random"], help="method names (see `list`)")
-    benching.add_argument("--seeds", type=int, default=3, help="number of seeds per (task, method)")
-    benching.add_argument("--first-seed", type=int, default=0, help="first seed")
-    benching.add_argument("--budget", type=int, default=None, help="agent-steps per run (default: the task's)")
-    benching.add_argument("--target", type=float, default=None,
+    benching.add_argument("--seeds", type=whole_number(1), default=3, help="number of seeds per (task, method)")
+    benching.add_argument("--first-seed", type=whole_number(0), default=0, help="first seed")
+    benching.add_argument("--budget", type=whole_number(1), default=None,
+                          help="agent-steps per run (default: the task's)")
+    benching.add_argument("--target", type=number(), default=None,
                           help="a smaller success target for quick runs (the task id records it)")
     benching.add_argument("--executor", choices=("serial", "process", "dask"), default="serial")
-    benching.add_argument("--workers", type=int, default=None, help="workers for process/dask")
+    benching.add_argument("--workers", type=whole_number(1), default=None, help="workers for process/dask")
     benching.add_argument("--out", default="results", help="results directory (re-running skips finished runs)")
     benching.set_defaults(func=bench)
 
@@ -247,7 +271,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, TypeError) as error:
+    except UserError as error:
+        if args.debug:
+            raise
         print(f"robo-arena: error: {error}", file=sys.stderr)
         return 2
 

@@ -1,9 +1,14 @@
 """The robo-arena command line: every sub-command runs and says what is wrong on bad input."""
 
+import importlib.util
+import os
+
 import imageio.v2 as imageio
 import pytest
 
+from robo_arena import cli
 from robo_arena.cli import main
+from robo_arena.errors import UserError
 
 
 def test_help_everywhere(capsys):
@@ -45,9 +50,78 @@ def test_play_names_a_bad_environment_argument(tmp_path, capsys):
     assert "n_cars" in capsys.readouterr().err
 
 
-def test_play_rejects_a_bad_output_name(tmp_path):
-    with pytest.raises(SystemExit, match="gif or .mp4"):
-        main(["play", "race_v0", "--out", str(tmp_path / "race.png")])
+def test_play_rejects_a_bad_output_name_before_the_episode(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cli, "_make_env", lambda args: pytest.fail("the env was built before --out was checked"))
+    assert main(["play", "race_v0", "--out", str(tmp_path / "race.png")]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "race.png" in err and "allowed: .gif, .mp4" in err
+    (tmp_path / "file").write_text("")
+    assert main(["play", "race_v0", "--out", str(tmp_path / "file" / "race.gif")]) == 2
+    assert "is a file, not a directory" in capsys.readouterr().err
+
+
+def test_play_mp4_needs_the_ffmpeg_plugin_before_the_episode(tmp_path, capsys, monkeypatch):
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "imageio_ffmpeg" else real(name, *a))
+    monkeypatch.setattr(cli, "_make_env", lambda args: pytest.fail("the env was built before --out was checked"))
+    assert main(["play", "race_v0", "--out", str(tmp_path / "race.mp4")]) == 2
+    assert "imageio-ffmpeg" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["play", "race_v0", "--seed", "-1"], "argument --seed: -1 is not allowed; allowed: a whole number >= 0"),
+    (["play", "race_v0", "--frame-every", "0"], "argument --frame-every: 0 is not allowed; allowed: a whole number >= 1"),
+    (["play", "race_v0", "--steps", "-5"], "argument --steps: -5 is not allowed"),
+    (["play", "race_v0", "--steps", "many"], "argument --steps: 'many' is not allowed"),
+    (["bench", "--seeds", "0"], "argument --seeds: 0 is not allowed"),
+    (["bench", "--first-seed", "-1"], "argument --first-seed: -1 is not allowed"),
+    (["bench", "--workers", "0", "--executor", "process"], "argument --workers: 0 is not allowed"),
+    (["bench", "--budget", "-5"], "argument --budget: -5 is not allowed"),
+    (["bench", "--target", "nan"], "argument --target: nan is not allowed; allowed: a finite number"),
+    (["train", "bbr", "--seed", "-3"], "argument --seed: -3 is not allowed"),
+])
+def test_bad_numbers_are_refused_by_the_parser(argv, named, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    assert named in capsys.readouterr().err
+
+
+def test_bench_out_that_is_a_file_or_cannot_be_written_is_refused_before_any_run(tmp_path, capsys):
+    (tmp_path / "results").write_text("")
+    assert main(["bench", "--methods", "bbr", "--seeds", "1", "--out", str(tmp_path / "results")]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert main(["bench", "--methods", "bbr", "--seeds", "1", "--out", "/proc/robo-arena-results"]) == 2
+    assert "cannot write in /proc" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes in a read-only directory")
+def test_bench_out_in_a_read_only_directory_is_refused(tmp_path, capsys):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o555)
+    try:
+        assert main(["bench", "--methods", "bbr", "--seeds", "1", "--out", str(folder / "results")]) == 2
+    finally:
+        folder.chmod(0o755)
+    assert "cannot write in" in capsys.readouterr().err
+
+
+def test_only_user_errors_are_one_line_and_debug_shows_the_chain(tmp_path, capsys, monkeypatch):
+    argv = ["play", "race_v0", "--set", "n_cars=99", "--out", str(tmp_path / "x.gif")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("robo-arena: error: race_v0 with --set") and err.count("\n") == 1
+    with pytest.raises(UserError) as excinfo:
+        main(["--debug", *argv])
+    assert isinstance(excinfo.value.__cause__, ValueError)  # the env's own error, chained
+
+    def broken(args):
+        raise ValueError("a bug, not a user error")
+
+    monkeypatch.setattr(cli, "list_environments", broken)
+    with pytest.raises(ValueError, match="a bug"):
+        main(["list"])
 
 
 def test_train_and_bench_and_report(tmp_path, capsys):
@@ -68,15 +142,11 @@ def test_unknown_method_is_a_clear_error(capsys):
 
 
 @pytest.mark.parametrize("argv, named", [
-    (["bench", "--seeds", "0"], "--seeds 0"),
-    (["bench", "--first-seed", "-1"], "--first-seed -1"),
-    (["bench", "--workers", "0", "--executor", "process"], "--workers 0"),
-    (["bench", "--budget", "-5"], "budget=-5"),
     (["bench", "--target", "0"], "target=0.0 is not allowed for race-clean-laps-v0"),
     (["bench", "--target", "2.5"], "allowed: a whole number >= 1"),
     (["bench", "--methods", "bbr", "nope"], "unknown method 'nope'"),
+    (["bench", "--tasks", "nope-v0"], "unknown task 'nope-v0'"),
     (["train", "bbr", "--task", "hunt-v0", "--target", "1.5"], "allowed: a number from 0 to 1"),
-    (["train", "bbr", "--seed", "-3"], "seed=-3 is not allowed"),
 ])
 def test_bad_grid_arguments_are_named_before_any_run_starts(argv, named, tmp_path, capsys):
     out = ["--out", str(tmp_path / "results")] if argv[0] == "bench" else []

@@ -38,6 +38,14 @@ def whole_number(low: int, high: int | None = None):
     return parse
 
 
+def integer(text: str) -> int:
+    """argparse ``type=``: any whole number (the option's own check gives its range)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: a whole number") from None
+
+
 def number(low: float | None = None, low_inclusive: bool = True, high: float | None = None):
     """argparse ``type=``: a finite float, > or >= ``low``, <= ``high``."""
     parts = ["a finite number"]

@@ -41,6 +41,8 @@ from baselines.evaluation.executors import KINDS, make_executor
 from baselines.evaluation.race import RaceEvaluator
 from baselines.evaluation.runner import CURVE_FIELDS, RunResult, run_evolution
 from baselines.evolution import GA, RankGA, RankGAConfig
+from robo_arena.cli_args import check_output_dir, number, whole_number
+from robo_arena.errors import UserError
 
 ALGOS = {
     "rankga": dict(sensors="torcs", actions="torcs", hidden=(10,), car_collisions=True, pop=80),
@@ -54,22 +56,22 @@ def parse_args(argv=None) -> argparse.Namespace:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", choices=sorted(ALGOS), default="rankga", help="algorithm and controller preset")
     p.add_argument("--track", default="circuit", help="race_v0 track: circuit or oval")
-    p.add_argument("--k", type=int, default=8, help="cars per race (1, 2, 4, 8, 16)")
-    p.add_argument("--generations", type=int, default=40, help="generations to run (RankGA: while-loop passes)")
-    p.add_argument("--pop", type=int, default=None, help="population size (default: rankga 80, ga-seed003 10)")
-    p.add_argument("--seed", type=int, default=0, help="run seed (algorithm generator and race seeds)")
+    p.add_argument("--k", type=whole_number(1, 16), default=8, help="cars per race (1, 2, 4, 8, 16)")
+    p.add_argument("--generations", type=whole_number(0), default=40, help="generations to run (RankGA: while-loop passes)")
+    p.add_argument("--pop", type=whole_number(2), default=None, help="population size (default: rankga 80, ga-seed003 10)")
+    p.add_argument("--seed", type=whole_number(0, 2**32 - 1), default=0, help="run seed (algorithm generator and race seeds)")
     p.add_argument("--executor", choices=KINDS, default="serial", help="where races run")
-    p.add_argument("--workers", type=int, default=None, help="processes for --executor process/dask")
+    p.add_argument("--workers", type=whole_number(1), default=None, help="processes for --executor process/dask")
     p.add_argument("--out", type=Path, required=True, help="run directory: checkpoint, curve.csv, curve.png")
-    p.add_argument("--max-steps", type=int, default=1500, help="control steps per race (20 Hz)")
-    p.add_argument("--max-laps", type=int, default=2, help="laps that finish a race")
+    p.add_argument("--max-steps", type=whole_number(1), default=1500, help="control steps per race (20 Hz)")
+    p.add_argument("--max-laps", type=whole_number(1), default=2, help="laps that finish a race")
     p.add_argument("--crash", choices=("destroy", "damage"), default="destroy", help="race_v0 crash rule")
     p.add_argument("--car-collisions", choices=("default", "on", "off"), default="default",
                    help="cars collide with each other (default: on for rankga, off for ga-seed003)")
-    p.add_argument("--hidden", type=int, nargs="*", default=None, help="hidden layer widths (default per --algo)")
+    p.add_argument("--hidden", type=whole_number(1), nargs="*", default=None, help="hidden layer widths (default per --algo)")
     p.add_argument("--activation", choices=sorted(ACTIVATIONS), default="sigmoid",
                    help="hidden and output units (default sigmoid, as seeds 000 and 003)")
-    p.add_argument("--max-minutes", type=float, default=None,
+    p.add_argument("--max-minutes", type=number(0, low_inclusive=False), default=None,
                    help="stop after the generation that passes this wall-clock budget (rerun to continue)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--inputs", choices=RACE_INPUTS, default="unit",
@@ -126,12 +128,24 @@ def write_curve(out: Path, result: RunResult, title: str) -> None:
 
 
 def main(argv=None) -> int:
+    """Arguments and the output folder are checked before any race; a user error (a bad argument,
+    a damaged checkpoint, a resume with changed settings) prints one line and returns 2."""
     args = parse_args(argv)
     try:
-        algorithm, evaluator = build(args)
-    except (ValueError, TypeError) as error:
-        print(f"evolve: {error}", file=sys.stderr)
+        return _run(args)
+    except UserError as error:
+        print(f"evolve: error: {error}", file=sys.stderr)
         return 2
+
+
+def _run(args: argparse.Namespace) -> int:
+    check_output_dir(args.out, "--out")
+    try:
+        algorithm, evaluator = build(args)
+    except UserError:
+        raise
+    except (ValueError, TypeError) as error:
+        raise UserError(str(error)) from error
     args.out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     budget = None if args.max_minutes is None else 60.0 * args.max_minutes

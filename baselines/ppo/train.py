@@ -35,6 +35,8 @@ from baselines.ppo.config import PPOConfig, default_config, field_docs
 from baselines.ppo.masked import MaskedPPO, MaskedRolloutBuffer, live_mask
 from baselines.ppo.race_vec_env import RaceVecEnv
 from baselines.ppo.vec_env import ParallelEnvVecEnv
+from robo_arena.cli_args import check_output_file, integer, number
+from robo_arena.errors import UserError
 
 CONFIG_KEY = "robo_arena_ppo"  # the zip's data entry holding {"env_name", "config"} as plain JSON
 
@@ -420,7 +422,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train SB3 PPO (parameter sharing, dead-slot masking) on a robo_arena env. "
         "Unset options take the env's defaults from baselines.ppo.config.PPO_DEFAULTS.",
     )
-    parser.add_argument("--env", default="race_v0", help="environment name (default: race_v0)")
+    parser.add_argument("--env", default="race_v0", choices=sorted(env_factories()),
+                        help="environment name (default: race_v0)")
     parser.add_argument("--env-kwargs", default="{}", help='JSON dict merged into env_kwargs, e.g. \'{"n_cars": 4}\'')
     parser.add_argument("--save", default=None, help="write the trained model to this .zip")
     parser.add_argument("--curve", default=None, help="write the learning curve to this .csv (and a .png beside it)")
@@ -434,29 +437,73 @@ def build_parser() -> argparse.ArgumentParser:
         flag = "--" + f.name.replace("_", "-")
         help_text = docs.get(f.name, "")
         if f.name == "net_arch":
-            parser.add_argument(flag, type=int, nargs="+", default=None, help=help_text)
+            parser.add_argument(flag, type=integer, nargs="+", default=None, help=help_text)
         elif f.name in ("progress_bar", "batched"):
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
         elif f.name in ("seed",):
-            parser.add_argument(flag, type=lambda s: None if s.lower() == "none" else int(s), default=None, help=help_text)
+            parser.add_argument(flag, type=lambda s: None if s.lower() == "none" else integer(s), default=None,
+                                help=help_text)
         elif f.name in ("tensorboard_log", "role"):
             parser.add_argument(flag, type=str, default=None, help=help_text)
         else:
-            kind = {"int": int, "float": float, "str": str}[str(f.type)]
+            kind = {"int": integer, "float": number(), "str": str}[str(f.type)]
             parser.add_argument(flag, type=kind, default=None, help=help_text)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    config = default_config(args.env)
+def checked_config(args: argparse.Namespace) -> PPOConfig:
+    """The PPOConfig of parsed arguments, every argument checked before training (UserError):
+    ``--env-kwargs`` a JSON dict the env accepts, each option within PPOConfig's ranges, the
+    ``--batched`` / ``--restart`` / ``--role`` combination, ``--save`` (.zip) and ``--curve``
+    (.csv) files that can be written."""
+    try:
+        env_kwargs = json.loads(args.env_kwargs)
+    except json.JSONDecodeError as error:
+        raise UserError(f"--env-kwargs {args.env_kwargs!r} is not JSON ({error}); allowed: a JSON dict, "
+                        'e.g. \'{"n_cars": 4}\'') from None
+    if not isinstance(env_kwargs, dict):
+        raise UserError(f"--env-kwargs {args.env_kwargs!r} is a {type(env_kwargs).__name__}; allowed: a JSON dict")
     changes = {
         f.name: getattr(args, f.name)
         for f in dataclasses.fields(PPOConfig)
         if f.name != "env_kwargs" and getattr(args, f.name, None) is not None
     }
-    changes["env_kwargs"] = json.loads(args.env_kwargs)
-    config = config.replace(**changes)
+    changes["env_kwargs"] = env_kwargs
+    try:
+        config = default_config(args.env).replace(**changes)
+    except (ValueError, TypeError) as error:
+        raise UserError(str(error)) from error
+    if args.save:
+        check_output_file(args.save, "--save", (".zip",))
+    if args.curve:
+        check_output_file(args.curve, "--curve", (".csv",))
+    if args.restart != "race" and not config.batched:
+        raise UserError(f"--restart {args.restart} needs --batched (RaceVecEnv's car restarts)")
+    if config.batched and (args.env != "race_v0" or config.role is not None):
+        raise UserError(f"--batched runs race_v0 copies as one batched race; got --env {args.env}"
+                        + (f" --role {config.role}" if config.role is not None else ""))
+    try:
+        if config.batched:
+            RaceVecEnv(config.env_kwargs, n_races=1, restart=args.restart).close()
+        else:
+            env = env_factories()[args.env](**config.env_kwargs)
+            if config.role is not None:
+                role_agents(env, config.role)
+            env.close()
+    except UserError:
+        raise
+    except (ValueError, TypeError) as error:
+        raise UserError(f"--env {args.env} --env-kwargs {args.env_kwargs}: {error}") from error
+    return config
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        config = checked_config(args)
+    except UserError as error:
+        parser.error(str(error))  # usage and one line, exit 2
     start = time.perf_counter()
     model, curve = train_ppo(args.env, config, restart=args.restart)
     minutes = (time.perf_counter() - start) / 60

@@ -401,5 +401,6 @@ def test_cli_trains_and_saves(tmp_path, capsys):
     assert main(batched) == 0
     rows = (tmp_path / "car.csv").read_text().splitlines()
     assert len(rows) - 1 >= 256 // 30  # a record per car episode: at least one per slot and time limit
-    with pytest.raises(ValueError, match="needs PPOConfig.batched=True"):
+    with pytest.raises(SystemExit) as exit_info:  # refused by the argument checks, before training
         main(["--restart", "car", "--total-timesteps", "64", "--n-envs", "1", "--n-steps", "64"])
+    assert exit_info.value.code == 2 and "--restart car needs --batched" in capsys.readouterr().err

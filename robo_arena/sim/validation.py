@@ -92,6 +92,8 @@ def real_array(value: Any, what: str) -> np.ndarray:
         array = np.asarray(value)
     except (TypeError, ValueError) as error:
         raise UserError(f"{what} is not numeric: {value!r}") from error
+    if array.dtype == np.float64:
+        return array
     if array.dtype.kind not in REAL_KINDS:
         shown = repr(value) if array.size <= 8 else f"an array of shape {array.shape}"
         raise UserError(f"{what} must be real numbers (int or float), got {array.dtype} values: {shown}")
@@ -121,9 +123,8 @@ def check_action_rows(actions: Any, space: spaces.Space, row_name) -> np.ndarray
     batch = real_array(actions, "actions")
     if batch.ndim != 1 + len(space.shape) or batch.shape[1:] != space.shape:
         raise UserError(f"actions have shape {batch.shape}; expected (rows, *{space.shape})")
-    finite = np.isfinite(batch.reshape(len(batch), -1)).all(axis=1)
-    if not finite.all():
-        i = int(np.flatnonzero(~finite)[0])
+    if not np.isfinite(batch).all():
+        i = int(np.flatnonzero(~np.isfinite(batch.reshape(len(batch), -1)).all(axis=1))[0])
         raise UserError(f"action of {row_name(i)} contains NaN or infinity: {batch[i].tolist()}")
     return clip_to_space(batch, space)
 

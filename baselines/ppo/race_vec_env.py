@@ -2,7 +2,7 @@
 
 :class:`~baselines.ppo.vec_env.ParallelEnvVecEnv` steps each copy of ``race_v0`` on its own:
 one pymunk step, one dynamics call and one sensor call per copy and control step. The race's
-step costs mostly per call, not per car (about 280 us a call plus 9 us a car with lasers7), so
+step costs mostly per call, not per car, so
 copies of 8 cars spend most of their time on call overhead. :class:`RaceVecEnv` runs the
 ``n_races`` copies as races side by side in one
 :class:`~robo_arena.envs.race.simulation.RaceSimulation` (``n_races=R``) and reads and writes

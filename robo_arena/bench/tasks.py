@@ -17,6 +17,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from robo_arena.errors import UserError
+
 
 @dataclass(frozen=True)
 class Task:
@@ -280,14 +282,14 @@ def _check_target(task: Task, target) -> None:
     else:
         valid = _is_whole_and_positive(target)
     if not valid:
-        raise ValueError(f"target={target!r} is not allowed for {task.id} (the target is {counts}); "
+        raise UserError(f"target={target!r} is not allowed for {task.id} (the target is {counts}); "
                          f"allowed: {allowed}")
 
 
 def check_budget(budget) -> int:
     """``budget`` as an int: a positive whole number of agent-steps, else ValueError."""
     if not _is_whole_and_positive(budget):
-        raise ValueError(f"budget={budget!r} is not allowed; allowed: a whole number of agent-steps >= 1")
+        raise UserError(f"budget={budget!r} is not allowed; allowed: a whole number of agent-steps >= 1")
     return int(budget)
 
 
@@ -296,14 +298,14 @@ def get_task(task_id: str, **overrides) -> Task:
     says so (``race-clean-laps-v0[target=3]``), for quick runs that must not be mistaken
     for the real task."""
     if task_id not in TASKS:
-        raise ValueError(f"unknown task {task_id!r}; known tasks: {', '.join(TASKS)}")
+        raise UserError(f"unknown task {task_id!r}; known tasks: {', '.join(TASKS)}")
     task = TASKS[task_id]
     if not overrides:
         return task
     allowed = {"target", "budget"}
     bad = set(overrides) - allowed
     if bad:
-        raise ValueError(f"task overrides {sorted(bad)} not allowed; allowed: {sorted(allowed)}")
+        raise UserError(f"task overrides {sorted(bad)} not allowed; allowed: {sorted(allowed)}")
     if "target" in overrides:
         _check_target(task, overrides["target"])
     if "budget" in overrides:

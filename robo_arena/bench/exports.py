@@ -44,7 +44,7 @@ def _state_at(result: dict, agent_steps: float) -> tuple[float, float, float]:
     agent-steps: its last curve sample at or before then (the first sample before the curve
     starts); past the run's end, its final figures."""
     if agent_steps >= result["agent_steps"] or not result.get("curve"):
-        return float(result["cost"]), float(result["best_progress"]), float(bool(result["solved"]))
+        return float(result["cost"]), float(result.get("best_progress", 0.0)), float(bool(result["solved"]))
     curve = result["curve"]
     at = max(0, int(np.searchsorted([sample[0] for sample in curve], agent_steps, side="right")) - 1)
     _, cost, progress = curve[at]
@@ -105,7 +105,7 @@ def marl_eval_export(results: list[dict], n_steps: int = MARL_EVAL_STEPS, comple
             entry["absolute_metrics"] = {
                 "learning_cost": [float(result["cost"])],
                 "solved": [float(bool(result["solved"]))],
-                "progress": [float(result["best_progress"])],
+                "progress": [float(result.get("best_progress", 0.0))],
             }
             algorithms.setdefault(result["method"], {})[_run_key(result)] = entry
     return tree

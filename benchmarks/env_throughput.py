@@ -28,14 +28,13 @@ import sys
 import time
 from pathlib import Path
 
-from baselines.bbr.race import RaceBBR
 from robo_arena import race_v0
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from phototaxis_throughput import phototaxis  # noqa: E402
 from predator_prey_throughput import predator_prey  # noqa: E402
 from rover_throughput import rover  # noqa: E402
-from timing import mpe_simple_tag, random_pool, time_actions  # noqa: E402
+from timing import mpe_simple_tag, race_bbr_drive, random_pool, time_actions  # noqa: E402
 
 
 def _time_replay(env, seed: int, recorded: list[dict]) -> float:
@@ -49,16 +48,7 @@ def _time_replay(env, seed: int, recorded: list[dict]) -> float:
 
 
 def race_driving(n_cars: int, steps: int, repeats: int) -> float:
-    env = race_v0.parallel_env(n_cars=n_cars, car_collisions=False, max_laps=1000, max_steps=10 * steps)
-    driver = RaceBBR.for_env(env)
-    observations, _ = env.reset(seed=0)
-    recorded = []
-    for _ in range(steps):
-        actions = driver({agent: observations[agent] for agent in env.agents})
-        recorded.append(actions)
-        observations, *_ = env.step(actions)
-    if len(env.agents) != n_cars:
-        raise RuntimeError("the BBR driver crashed while recording; the replay would be invalid")
+    env, recorded = race_bbr_drive(n_cars, steps)
     return statistics.median(_time_replay(env, 0, recorded) for _ in range(repeats))
 
 

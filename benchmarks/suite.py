@@ -42,7 +42,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from timing import random_pool, recorded_pool, time_actions  # noqa: E402
+from timing import race_bbr_drive, random_pool, recorded_pool, time_actions  # noqa: E402
 
 from baselines.bbr.race import RaceBBR  # noqa: E402
 from robo_arena import phototaxis_v0, predator_prey_v0, race_v0, rover_v0  # noqa: E402
@@ -57,16 +57,7 @@ FIGURE_PATH = ROOT / "docs" / "performance_scaling.png"
 
 # ---------------------------------------------------------------------- figures
 def _race_driving(n_cars: int, steps: int):
-    env = race_v0.parallel_env(n_cars=n_cars, car_collisions=False, max_laps=1000, max_steps=10 * steps)
-    driver = RaceBBR.for_env(env)
-    observations, _ = env.reset(seed=0)
-    recorded = []
-    for _ in range(steps):
-        actions = driver({agent: observations[agent] for agent in env.agents})
-        recorded.append(actions)
-        observations, *_ = env.step(actions)
-    if len(env.agents) != n_cars:
-        raise RuntimeError("the BBR driver crashed while recording; the replay would be invalid")
+    env, recorded = race_bbr_drive(n_cars, steps)
     return lambda: time_actions(env, 0, recorded)
 
 

@@ -7,6 +7,8 @@
   that have left the episode, so that replaying them from the same seed repeats its episodes;
 * :func:`time_actions` replays a pool from a reset seed, resetting whenever the episode ends,
   and returns agent-steps per second (only live agents' actions are passed and counted);
+* :func:`race_bbr_drive` records the BBR driver's joint actions on a race_v0 of ghost cars
+  (no car may crash while recording, so a replay from the same seed drives the same race);
 * :func:`median_rate` is the median of several such timings; :func:`mpe_simple_tag` times MPE
   ``simple_tag_v4`` (mpe2) the same way, the peer the ratios are taken against (None without mpe2).
 """
@@ -41,6 +43,25 @@ def recorded_pool(env, policy, steps: int, seed: int) -> list[dict]:
         })
         observations, *_ = env.step(actions)
     return pool
+
+
+def race_bbr_drive(n_cars: int, steps: int):
+    """``(env, recorded)``: a race_v0 of ``n_cars`` ghost cars and ``steps`` joint actions of the
+    BBR driver recorded on it from ``reset(seed=0)``."""
+    from robo_arena import race_v0
+    from robo_arena.envs.race.heuristic import RaceBBR
+
+    env = race_v0.parallel_env(n_cars=n_cars, car_collisions=False, max_laps=1000, max_steps=10 * steps)
+    driver = RaceBBR.for_env(env)
+    observations, _ = env.reset(seed=0)
+    recorded = []
+    for _ in range(steps):
+        actions = driver({agent: observations[agent] for agent in env.agents})
+        recorded.append(actions)
+        observations, *_ = env.step(actions)
+    if len(env.agents) != n_cars:
+        raise RuntimeError("the BBR driver crashed while recording; the replay would be invalid")
+    return env, recorded
 
 
 def time_actions(env, seed: int, pool: list[dict]) -> float:

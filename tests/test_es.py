@@ -141,7 +141,6 @@ def test_openai_es_solves_the_sphere(optimizer, lr):
 
 
 def test_openai_es_checkpoint_resumes_bit_identically():
-    from baselines.evolution import load_checkpoint, save_checkpoint
 
     def fresh():
         return OpenAIES(4, np.random.default_rng(5), OpenAIESConfig(pop_size=8))

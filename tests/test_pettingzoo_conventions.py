@@ -1,7 +1,6 @@
 """PettingZoo's own tests that take an env module or constructor, on all four envs, and the
 time-limit argument they rely on: ``max_cycles`` everywhere, the older names as aliases."""
 
-import functools
 import importlib
 
 import numpy as np

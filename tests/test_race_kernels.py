@@ -14,7 +14,6 @@ from robo_arena.envs.race.simulation import RaceSimulation
 from robo_arena.envs.race.track_sensing import track_sensing
 from robo_arena.envs.race.tracks import make_track
 from robo_arena.sim import compiled
-from tests.rollout_hash import hash_step
 from tests.test_race_determinism import rollout_digest
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")

@@ -227,6 +227,7 @@ def report(args) -> int:
     from robo_arena.bench.results_page import grid_folders, write_results_page
 
     results = Path(args.results)
+    check_output_dir(results, "results")
     if (results / RESULTS_FILE).exists():
         path = write_report(results)
         print(path.read_text())
@@ -236,6 +237,9 @@ def report(args) -> int:
         print(f"robo-arena report: no {RESULTS_FILE} in {results} nor in its grid folders "
               f"({results}/published/<grid>/ or {results}/<grid>/)", file=sys.stderr)
         return 2
+    check_output_file(args.page, "--page", (".md",))
+    for folder in grids:  # every grid's folder, then the page, was checked before any is written
+        check_output_dir(folder, "results")
     for folder in grids:
         print(f"report: {write_report(folder)}")
     print(f"results page: {write_results_page(results, args.page)}")

@@ -2,6 +2,7 @@
 
 import importlib.util
 import os
+from pathlib import Path
 
 import imageio.v2 as imageio
 import pytest
@@ -155,3 +156,17 @@ def test_bad_grid_arguments_are_named_before_any_run_starts(argv, named, tmp_pat
     assert named in captured.err
     assert "grid:" not in captured.err  # refused before the grid's progress bar
     assert not (tmp_path / "results").exists()  # and before its results directory
+
+
+def test_report_page_that_cannot_be_written_is_refused_before_any_report(tmp_path, capsys):
+    grid = tmp_path / "grids" / "a"
+    grid.mkdir(parents=True)
+    published = Path(__file__).resolve().parent.parent / "results" / "published" / "rover-route-v0"
+    (grid / "results.jsonl").write_text((published / "results.jsonl").read_text())
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["report", str(tmp_path / "grids"), "--page", str(blocker / "results.md")]) == 2
+    assert "--page" in capsys.readouterr().err
+    assert not (grid / "report.md").exists()
+    assert main(["report", str(tmp_path / "grids"), "--page", str(tmp_path / "results.txt")]) == 2
+    assert "allowed: .md" in capsys.readouterr().err

@@ -79,7 +79,7 @@ def _old_generator_places(env, seed) -> bool:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("n_predators, n_prey", TEAMS)
+@pytest.mark.parametrize("n_predators, n_prey", [team for team in TEAMS if team != (1, 1)])  # 1v1: every count below
 def test_ten_thousand_consecutive_seeds_at_the_largest_accepted_box_count(n_predators, n_prey):
     n_boxes = accepted_box_counts(n_predators, n_prey)[-1]
     env = predator_prey_v0.parallel_env(arena="random", n_boxes=n_boxes, n_predators=n_predators, n_prey=n_prey)

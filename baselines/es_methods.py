@@ -79,6 +79,8 @@ TASK_RECIPES = {
     "evade-v0": Recipe("ga_seed004", _uniform("seed004")),
     "rover-route-v0": Recipe("ga_seed002", _uniform("seed002")),
     "phototaxis-v0": Recipe("ga_seed001_trnn", _uniform("seed001")),
+    "hunt-v1": Recipe("ga_seed004", _uniform("seed004")),
+    "evade-v1": Recipe("ga_seed004", _uniform("seed004")),
 }
 """Task id -> its recipe; the tasks ``cmaes`` and ``openai-es`` are registered for."""
 

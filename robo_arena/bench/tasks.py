@@ -250,10 +250,60 @@ PHOTOTAXIS_V0 = Task(
     ),
 )
 
+HUNT_V1 = Task(
+    id="hunt-v1",
+    description=(
+        "Learn a predator whose seed 004 fitness 1 - Tc/T (Eq. 4), averaged over blocks of 4 epochs "
+        "with switched starts against a fixed, versioned prey pool (the BBR prey and frozen evolved prey, "
+        "pool v1), reaches the target on 24 validation epochs and on 24 held-out test epochs; every "
+        "training epoch of the predator before success is charged (attempts rule)."
+    ),
+    source="seed 004 (hunting in an environment containing obstacles), §4.1, §5.1 and §6 Eq. 4",
+    env_module="robo_arena.predator_prey_v0",
+    env_kwargs=HUNT_V0.env_kwargs,
+    tunable=HUNT_V0.tunable,
+    cost="epochs",
+    success="evaluation",
+    target=0.38,  # what the BBR predator reaches (validation 0.381, test 0.458): results/reference/hunt-v1
+    budget=40_000_000,  # seed 004: 500 generations x 100 genomes x 4 epochs x 200 cycles of the learner
+    doc="docs/tasks/hunt-v1.md",
+    evaluation=_frozen(dict(every=50, epochs=24, seed=40_000, test_seed=140_000, pool="v1",
+                            function="robo_arena.bench.evaluation:hunt_pool_fitness")),
+    extra=_frozen(dict(role="predator", reference="BBR predator vs prey pool v1: 0.381 validation, 0.458 test "
+                                                  "(results/reference/hunt-v1)")),
+    cost_rule="attempts",
+)
+
+EVADE_V1 = Task(
+    id="evade-v1",
+    description=(
+        "Learn a prey whose seed 004 fitness of definition 2 (Eq. 5: forward, collision-free motion "
+        "until the contact), averaged over blocks of 4 epochs with switched starts against a fixed, "
+        "versioned predator pool (the BBR predator and frozen evolved predators, pool v1), reaches the "
+        "target on 24 validation epochs and on 24 held-out test epochs; every training epoch of the prey "
+        "before success is charged (attempts rule)."
+    ),
+    source="seed 004 (hunting in an environment containing obstacles), §4.1, §5.1 and §6 Eq. 4-5",
+    env_module="robo_arena.predator_prey_v0",
+    env_kwargs=HUNT_V0.env_kwargs,
+    tunable=HUNT_V0.tunable,
+    cost="epochs",
+    success="evaluation",
+    target=0.62,  # what the BBR prey reaches (validation 0.622, test 0.665): results/reference/evade-v1
+    budget=40_000_000,  # as hunt-v1, for the prey population
+    doc="docs/tasks/evade-v1.md",
+    evaluation=_frozen(dict(every=50, epochs=24, seed=40_000, test_seed=140_000, pool="v1",
+                            function="robo_arena.bench.evaluation:evade_pool_avoidance")),
+    extra=_frozen(dict(role="prey", reference="BBR prey vs predator pool v1: 0.622 validation, 0.665 test "
+                                              "(results/reference/evade-v1)")),
+    cost_rule="attempts",
+)
+
 TASKS: Mapping[str, Task] = _frozen(
     {
         task.id: task
-        for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0)
+        for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0,
+                     HUNT_V1, EVADE_V1)
     }
 )
 

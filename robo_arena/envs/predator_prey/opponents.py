@@ -41,9 +41,13 @@ POOLS: dict[str, dict[str, tuple[tuple[str, str | None], ...]]] = {
     "v1": {
         "prey": (
             ("bbr", None),
+            ("prey-ga-s0-g03", "029493f77c61f100b3548a049656de9f612702ba0cbaa1d423b9c52ebdd91a2e"),
+            ("prey-ga-s0-g12", "974b27a7e1a7663096df75b4ab524345eaae42530001e7d1ea21bb015d29f27f"),
         ),
         "predator": (
             ("bbr", None),
+            ("predator-ga-s0-g03", "77797a3f553abbf47aa52047bae3a24ec88416181eb4c86fac6b63ca79fbc291"),
+            ("predator-ga-s0-g12", "5cc94dfef865284d05240e4e4d8e1cf9faff68976755457f993e9e699360a0c5"),
         ),
     },
 }

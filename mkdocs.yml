@@ -34,6 +34,8 @@ nav:
       - race-cars-per-race-v0: tasks/race-cars-per-race-v0.md
       - hunt-v0: tasks/hunt-v0.md
       - evade-v0: tasks/evade-v0.md
+      - hunt-v1: tasks/hunt-v1.md
+      - evade-v1: tasks/evade-v1.md
       - rover-route-v0: tasks/rover-route-v0.md
       - phototaxis-v0: tasks/phototaxis-v0.md
       - The attempts cost rule: tasks/cost.md

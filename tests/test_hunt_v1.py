@@ -46,3 +46,20 @@ def test_a_short_harness_run_charges_only_the_learners_epochs(task_id):
     assert record["cost_rule"] == "attempts" and record["cost"] == record["attempts"] == record["episodes"] >= 8
     # the learner's agent-steps only (one robot a cycle), not the opponent's
     assert record["learner_agent_steps"] == record["agent_steps"] == record["env_steps"] == 1500
+
+
+@pytest.mark.parametrize("task_id", ["hunt-v1", "evade-v1"])
+def test_the_target_is_published_with_a_reference_run_that_reaches_it(task_id):
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    task = get_task(task_id)
+    records = [json.loads(line) for line in (root / "results" / "reference" / task_id / "results.jsonl").open()]
+    reached = [r for r in records if r["task"] == task_id and r["solved"] and r["target"] == task.target]
+    assert reached, f"no committed run of {task_id} reaches its target {task.target}"
+    for record in reached:
+        assert record["validation_score"] >= task.target and record["test_score"] >= task.target
+        assert record["cost_rule"] == "attempts" and record["stop_reason"] == "solved"
+    page = (root / task.doc).read_text()
+    assert f"results/reference/{task_id}/results.jsonl" in page and f"{task.target:.2f}" in page

@@ -61,6 +61,22 @@ def test_a_pool_file_with_a_pickled_object_is_refused(tmp_path):
         load_network(path)
 
 
+def test_a_damaged_or_incomplete_pool_file_is_refused(tmp_path):
+    source = next(opponents.OPPONENTS_DIR.glob("*.npz"))
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(source.read_bytes()[:1000])
+    with pytest.raises(UserError, match="truncated.npz' cannot be read as a pool file"):
+        load_network(truncated)
+    partial = tmp_path / "partial.npz"
+    np.savez(partial, format=np.array(opponents.FORMAT), role=np.array("prey"), w_in=np.zeros((18, 4)))
+    with pytest.raises(UserError, match="lacks \\['b_in', 'w_hh', 'w_out', 'b_out', 'w_oo'\\]"):
+        load_network(partial)
+    other = tmp_path / "other.npz"
+    np.savez(other, **{**dict(np.load(source, allow_pickle=False)), "format": np.array("something/9")})
+    with pytest.raises(UserError, match="has format 'something/9'"):
+        load_network(other)
+
+
 def test_bad_pool_input_names_the_argument():
     with pytest.raises(UserError, match="unknown opponent pool 'v9'; known: \\['v1'\\]"):
         load_pool("v9", "prey")

@@ -24,6 +24,7 @@ so it plays the same whether or not the learner chose the light sensors.
 from __future__ import annotations
 
 import hashlib
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,7 +111,7 @@ def load_network(path: str | Path, name: str | None = None) -> FrozenRecurrent:
     try:
         with np.load(path, allow_pickle=False) as data:
             fields = {key: data[key] for key in data.files}
-    except (OSError, ValueError) as error:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
         raise UserError(f"opponent file {str(path)!r} cannot be read as a pool file ({error})") from error
     missing = [key for key in ("format", "role", *ARRAYS) if key not in fields]
     if missing:

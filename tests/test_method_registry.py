@@ -124,7 +124,7 @@ def test_a_method_on_a_task_it_does_not_fit_is_refused_before_any_work(tmp_path,
     assert main(["train", "ga-seed004", "--task", "race-clean-laps-v0"]) == 2
     err = capsys.readouterr().err
     assert "method 'ga-seed004' does not train on task race-clean-laps-v0" in err
-    assert "ga-seed004 fits: hunt-v0, evade-v0" in err
+    assert "ga-seed004 fits: hunt-v0, evade-v0, hunt-v1, evade-v1" in err
     assert "methods for race-clean-laps-v0: bbr, cmaes, ga-seed003," in err
     assert main(["bench", "--methods", "bbr", "ga-seed002", "--out", str(tmp_path / "results")]) == 2
     assert "ga-seed002 fits: rover-route-v0" in capsys.readouterr().err
@@ -137,11 +137,11 @@ def test_a_method_on_a_task_it_does_not_fit_is_refused_before_any_work(tmp_path,
 def test_list_shows_the_tasks_each_method_fits(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    assert "  ga-seed004: hunt-v0, evade-v0\n" in out
+    assert "  ga-seed004: hunt-v0, evade-v0, hunt-v1, evade-v1\n" in out
     assert "  ga-seed003: race-clean-laps-v0\n" in out
     assert "  ga-seed001-pnn: phototaxis-v0\n" in out
     assert ("  bbr: race-clean-laps-v0, race-cars-per-race-v0, hunt-v0, evade-v0, rover-route-v0, "
-            "phototaxis-v0\n") in out
+            "phototaxis-v0, hunt-v1, evade-v1\n") in out
 
 
 def test_registration_refuses_a_taken_or_bad_name_and_bad_environments():

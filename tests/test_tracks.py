@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from robo_arena.envs.race.a_speedway import a_speedway
 from robo_arena.envs.race.kth_circuit import kth_circuit
 from robo_arena.envs.race.tracks import (
     TRACK_NAMES,
@@ -325,8 +326,9 @@ def test_random_track_bad_args():
 
 # ----------------------------------------------------------------- make_track
 def test_make_track():
-    assert TRACK_NAMES == ("circuit", "oval", "random", "kth_circuit")
+    assert TRACK_NAMES == ("circuit", "oval", "random", "kth_circuit", "a_speedway")
     assert make_track("circuit", None) is circuit()
+    assert make_track("a_speedway", None) is a_speedway()
     assert make_track("kth_circuit", None) is kth_circuit()
     assert make_track("oval", np.random.default_rng(0)) is oval()
     r1 = make_track("random", np.random.default_rng(5))

@@ -31,3 +31,13 @@ for _ in range(160):
 imageio.imwrite(HERE / "race_kth_circuit.png", env.render())
 env.close()
 print("wrote", HERE / "race_kth_circuit.png")
+
+# Seed 000's A-Speedway reconstruction: 8 cars 20 s after the start (the field nearing turn 2), BBR-driven.
+env = race_v0.parallel_env(n_cars=8, track="a_speedway", crash="damage", render_mode="rgb_array", max_laps=1)
+driver = RaceBBR.for_env(env)
+observations, _ = env.reset(seed=3)
+for _ in range(400):
+    observations, *_ = env.step(driver({agent: observations[agent] for agent in env.agents}))
+imageio.imwrite(HERE / "race_a_speedway.png", env.render())
+env.close()
+print("wrote", HERE / "race_a_speedway.png")

@@ -27,7 +27,8 @@ Conventions
 Builders
 --------
 :func:`circuit` (a ~441 m club circuit with an 11 m hairpin), :func:`oval`
-(a 1.9 km speedway), :func:`random_track` (procedural, from a numpy
+(a 1.9 km speedway), ``"kth_circuit"`` and ``"a_speedway"`` (the reconstructions of seed 003's
+and seed 000's tracks, in their own modules), :func:`random_track` (procedural, from a numpy
 ``Generator``) and :func:`make_track` (by name).  Only numpy is needed.
 """
 
@@ -793,7 +794,7 @@ def random_track(
     )
 
 
-TRACK_NAMES = ("circuit", "oval", "random", "kth_circuit")
+TRACK_NAMES = ("circuit", "oval", "random", "kth_circuit", "a_speedway")
 
 
 def make_track(name, rng: np.random.Generator | None = None) -> Track:
@@ -814,6 +815,10 @@ def make_track(name, rng: np.random.Generator | None = None) -> Track:
         from robo_arena.envs.race.kth_circuit import kth_circuit
 
         return kth_circuit()
+    if name == "a_speedway":  # seed 000's A-Speedway, reconstructed (its own module)
+        from robo_arena.envs.race.a_speedway import a_speedway
+
+        return a_speedway()
     if name == "random":
         if rng is None:
             raise ValueError("rng must be a numpy.random.Generator (or int seed) for track 'random', got None")

@@ -14,6 +14,7 @@ MAX_CARS = 16
 ACTION_TYPES = ("continuous", "discrete", "thresholds")
 GEARBOXES = ("automatic", "manual")
 CRASH_MODES = ("destroy", "damage")
+DAMAGE_MODELS = ("threshold", "impulse")  # see robo_arena.envs.race.simulation (DAMAGE_*)
 START_MODES = ("grid", "spread")
 REWARDS = ("progress", "kth")
 RENDER_MODES = (None, "human", "rgb_array")
@@ -35,6 +36,7 @@ class RaceConfig:
     crash: str = "destroy"
     car_collisions: bool = True
     max_damage: float = 10000.0
+    damage_model: str = "threshold"
     max_laps: int = 3
     max_cycles: int | None = None  # control steps before truncation; None: max_steps, else 3000
     max_steps: int | None = None  # alias of max_cycles (resolved to the same value)
@@ -68,6 +70,7 @@ class RaceConfig:
         check_choice("sensors", self.sensors, SENSOR_PRESETS)
         check_number("sensor_noise", self.sensor_noise, 0.0, 10.0)
         check_choice("crash", self.crash, CRASH_MODES)
+        check_choice("damage_model", self.damage_model, DAMAGE_MODELS)
         if not isinstance(self.car_collisions, bool):
             raise TypeError(f"car_collisions must be a bool, got {self.car_collisions!r}")
         check_number("max_damage", self.max_damage, 0.0, low_inclusive=False)

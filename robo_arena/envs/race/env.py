@@ -98,9 +98,12 @@ class RaceEnv(SimulationEnv):
     ## Episode End
     A car's agent *terminates* when it is destroyed (``info["crashed"] = True``): with
     ``crash="destroy"`` (default, seed 003) on any wall contact, and on car-car contact when
-    ``car_collisions=True``; with ``crash="damage"`` (seed 000) contacts add damage (0.05 points
-    per N s of impulse; a 10 m/s head-on wall hit is about 600) and the car is removed at
-    ``max_damage`` (10000). It also terminates, with ``info["finished"] = True``, after
+    ``car_collisions=True``; with ``crash="damage"`` (seed 000) contacts add damage and the car
+    is removed at ``max_damage`` (10000). ``damage_model="threshold"`` (default): 0.05 points
+    per N s of a contact's impulse above 600 N s in one physics sub-step (a 10 m/s head-on wall
+    hit is about 600; pressing on a wall through a curve mostly costs nothing);
+    ``damage_model="impulse"``: 0.1 points per N s of every contact's impulse (TORCS's factor
+    for car-car impulses), so riding a wall costs its force times its duration. It also terminates, with ``info["finished"] = True``, after
     ``max_laps`` laps. All remaining agents are *truncated* after ``max_cycles`` steps.
     With ``stall_distance=d`` (metres; default None: off) a car that gains less than ``d`` m
     along the centreline in ``stall_seconds`` (5 s; checked every ``stall_seconds`` of the car's
@@ -123,10 +126,11 @@ class RaceEnv(SimulationEnv):
     their grid slots, so it is the fair score of a grid start).
 
     ## Arguments
-    ``n_cars`` (1-16, default 4), ``track`` ("circuit", "oval", "random", "kth_circuit" or a Track),
+    ``n_cars`` (1-16, default 4), ``track`` ("circuit", "oval", "random", "kth_circuit", "a_speedway" or a Track),
     ``action_type`` ("continuous", "discrete"), ``gearbox`` ("automatic", "manual"),
     ``sensors`` ("torcs", "lasers7"), ``sensor_noise`` (0), ``crash`` ("destroy", "damage"),
-    ``car_collisions`` (True), ``max_damage`` (10000), ``max_laps`` (3), ``max_cycles`` (3000; alias
+    ``car_collisions`` (True), ``max_damage`` (10000), ``damage_model`` ("threshold", "impulse"),
+    ``max_laps`` (3), ``max_cycles`` (3000; alias
     ``max_steps``, passing both is an error),
     ``start`` ("grid", "spread"), ``reward`` ("progress", "kth"), ``control_hz`` (20),
     ``progress_scale``, ``crash_penalty``, ``kth_ratio``, ``kth_safe_distance``,

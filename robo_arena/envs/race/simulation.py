@@ -48,8 +48,12 @@ CAR_RADIUS = 0.05  # m, rounding of the car body's corners
 MAX_SUBSTEP_TRAVEL = 1.0  # m, no car moves further than this in one physics sub-step
 # (less than half the car's width plus the wall's half thickness: a car cannot tunnel)
 MIN_PHYSICS_HZ = 40.0  # Hz, the lowest physics rate (2 sub-steps at 20 Hz control)
-DAMAGE_PER_IMPULSE = 0.05  # damage points per N s of contact impulse (TORCS-like scale)
-DAMAGE_IMPULSE_THRESHOLD = 600.0  # N s in one sub-step below which a contact does no damage
+DAMAGE_PER_IMPULSE = 0.05  # damage_model="threshold": points per N s of a contact's impulse ...
+DAMAGE_IMPULSE_THRESHOLD = 600.0  # ... above this many N s in one sub-step (below it: none)
+IMPULSE_DAMAGE_PER_IMPULSE = 0.1  # damage_model="impulse": points per N s of every contact's
+# impulse, the factor TORCS's simuv2 applies to car-car impulses (collide.cpp, CAR_DAMMAGE), here
+# applied to wall contacts too; summed over sub-steps it does not depend on the sub-step length,
+# so pressing on a wall through a curve costs what its force times its duration is
 GRID_FRONT_GAP = 6.0  # m, from the start line back to the first car on the grid
 GRID_ROW_SPACING = 8.0  # m, between grid rows (two cars per row, staggered)
 NO_CATEGORY = pymunk.ShapeFilter(categories=0, mask=0)
@@ -418,12 +422,15 @@ class RaceSimulation:
         """Mark the cars that touched something in the last physics step; add damage."""
         touched = np.zeros(self.n, bool)
         contacts = [contact for log in self.contacts for contact in log.drain()]  # space after space
+        impulse_model = self.config.damage_model == "impulse"
         for contact in contacts:
             for body in (contact.body_a, contact.body_b):
                 index = self.body_index.get(body)
                 if index is not None and self.alive[index]:
                     touched[index] = True
-                    if contact.impulse > DAMAGE_IMPULSE_THRESHOLD:
+                    if impulse_model:
+                        self.damage[index] += contact.impulse * IMPULSE_DAMAGE_PER_IMPULSE
+                    elif contact.impulse > DAMAGE_IMPULSE_THRESHOLD:
                         self.damage[index] += contact.impulse * DAMAGE_PER_IMPULSE
         return touched
 

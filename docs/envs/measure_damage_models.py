@@ -1,0 +1,44 @@
+"""The damage figures of docs/envs/race.md's damage-model table:
+``python docs/envs/measure_damage_models.py`` (a minute or two).
+
+Drives BBR cars on ``a_speedway`` and ``oval`` (seed 0, one lap, ``crash="damage"``) under both
+damage models: as they are, without their brake, and flat out (full throttle, no brake: the car
+rides the walls through the curves), and prints each car's damage, whether it finished and its
+race distance.
+"""
+
+import os
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+from robo_arena import race_v0  # noqa: E402
+from robo_arena.envs.race.heuristic import RaceBBR  # noqa: E402
+
+
+def race(track: str, damage_model: str, driving: str, n_cars: int = 1) -> list[dict]:
+    env = race_v0.parallel_env(n_cars=n_cars, track=track, crash="damage", damage_model=damage_model,
+                               max_laps=1, max_steps=3600)
+    observations, infos = env.reset(seed=0)
+    driver, last = RaceBBR.for_env(env), dict(infos)
+    while env.agents:
+        actions = driver({agent: observations[agent] for agent in env.agents})
+        for action in actions.values():
+            if driving in ("no brake", "flat out"):
+                action[2] = 0.0
+            if driving == "flat out":
+                action[1] = 1.0
+        observations, _, _, _, infos = env.step(actions)
+        last.update(infos)
+    return list(last.values())
+
+
+print("| track | driver | cars | damage_model | damage | finished | race distance (m) |")
+print("|---|---|---|---|---|---|---|")
+for track in ("a_speedway", "oval"):
+    for driving, n_cars in (("BBR", 1), ("BBR", 8), ("no brake", 1), ("flat out", 1)):
+        for model in ("threshold", "impulse"):
+            infos = race(track, model, driving, n_cars)
+            damage = ", ".join(f"{info['damage']:.0f}" for info in infos)
+            finished = sum(info["finished"] for info in infos)
+            distance = ", ".join(f"{info['race_distance']:.0f}" for info in infos) if n_cars == 1 else "-"
+            print(f"| {track} | {driving} | {n_cars} | {model} | {damage} | {finished}/{n_cars} | {distance} |")

@@ -36,6 +36,7 @@ nav:
       - evade-v0: tasks/evade-v0.md
       - rover-route-v0: tasks/rover-route-v0.md
       - phototaxis-v0: tasks/phototaxis-v0.md
+      - race-cars-per-race-v1: tasks/race-cars-per-race-v1.md
       - The attempts cost rule: tasks/cost.md
   - Baselines:
       - Neuro-evolution: baselines/evolution.md

@@ -17,8 +17,8 @@ score the metres they drive to reach the pole car's start.
   (docs/baselines/evolution.md).
 * ``rankga-seed000``: seed 000's RankGA (80 individuals, 8 cars per race), torcs sensors,
   manual gearbox, the 60-10-5 network; ranked by distance, then time. ``rankga-seed000-k1``,
-  ``-k2``, ``-k4``, ``-k16``: the same with 1, 2, 4, 16 cars per race (seed 000 Table 4, on
-  ``race-cars-per-race-v0``). ``rankga-seed000-centred``: the same with re-centred network
+  ``-k2``, ``-k4``, ``-k10``, ``-k16``: the same with 1, 2, 4, 10, 16 cars per race (seed 000 Table 4, on
+  ``race-cars-per-race-v0`` and ``-v1``; v1 stops it after 40 generations, v0 has no 10). ``rankga-seed000-centred``: the same with re-centred network
   inputs (``inputs="centred"`` of :mod:`baselines.controllers.inputs`: rangefinders, speed and
   opponent sensors moved to where a sigmoid network responds to them; the variant that laps
   ``circuit``, see ``docs/baselines/evolution.md``).
@@ -196,6 +196,10 @@ def rankga_seed000_k2() -> NeuroEvolutionMethod:
 
 def rankga_seed000_k4() -> NeuroEvolutionMethod:
     return rankga_seed000(4)
+
+
+def rankga_seed000_k10() -> NeuroEvolutionMethod:
+    return rankga_seed000(10)
 
 
 def rankga_seed000_k16() -> NeuroEvolutionMethod:

@@ -26,7 +26,7 @@ METHODS = {
     "rankga-seed000": (f"{_HARNESS}:rankga_seed000", RACE, "seed 000's RankGA, 8 cars a race, torcs sensors"),
     **{
         f"rankga-seed000-k{k}": (f"{_HARNESS}:rankga_seed000_k{k}", RACE, f"rankga-seed000 with {k} car{'s' if k > 1 else ''} a race")
-        for k in (1, 2, 4, 16)
+        for k in (1, 2, 4, 10, 16)
     },
     "rankga-seed000-centred": (f"{_HARNESS}:rankga_seed000_centred", RACE,
                                "rankga-seed000 with re-centred network inputs"),

@@ -54,6 +54,7 @@ as ``agent_steps`` (and its budget).
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import time
 from dataclasses import asdict, dataclass, field
@@ -115,8 +116,13 @@ def _judged_by_evaluation(infos: dict) -> float:
     return 0.0  # progress comes from the evaluations, not from training steps
 
 
+def _judged_at_the_end(infos: dict) -> float:
+    return 0.0  # "final_population": judged once, when training stops, on the last cars raced
+
+
 # success name -> function(infos) giving the progress measure compared with the task's target
-SUCCESS_CRITERIA = {"clean_laps": _clean_laps, "finished": _finishers, "evaluation": _judged_by_evaluation}
+SUCCESS_CRITERIA = {"clean_laps": _clean_laps, "finished": _finishers, "evaluation": _judged_by_evaluation,
+                    "final_population": _judged_at_the_end}
 
 # success name -> function(info, target): True when this one agent's episode is a success
 # (the attempts rule's winner); a task judged by evaluation has no successful training episode
@@ -124,7 +130,9 @@ AGENT_SUCCEEDED = {
     "clean_laps": lambda info, target: info.get("clean_laps", 0) >= target,
     "finished": lambda info, target: bool(info.get("finished")),
     "evaluation": lambda info, target: False,
+    "final_population": lambda info, target: bool(info.get("finished")),
 }
+RACE_SUCCESS = ("finished", "final_population")  # the success criteria whose runs keep a race record
 
 
 @dataclass
@@ -164,27 +172,56 @@ class CostRecord:
 class RaceOutcomes:
     """Seed 000 Table 4's figures over every car that ended a race during training: how many
     finished, and the best car by the seed's lexicographic order (distance left to the finish,
-    then time) with its time, distance left and damage."""
+    then time) with its time, distance left and damage.
 
-    def __init__(self):
+    With ``population=N`` (a task's ``extra["population"]``) the same figures are also kept
+    for the last N cars that ended, the final population of a GA that races its generations
+    one after the other; :meth:`as_dict` then gives those as the record (Table 4 measures the
+    final population) and the whole run's under ``"run"``.
+    """
+
+    def __init__(self, population: int | None = None):
         self.cars = 0
         self.finishers = 0
         self.best: tuple | None = None  # (distance_left_m, time_s, damage)
+        self.population = population
+        self.recent = collections.deque(maxlen=population) if population else None  # (entry, finished)
 
     def car_ended(self, info: dict, race_length: float, elapsed: float) -> None:
         self.cars += 1
-        self.finishers += bool(info.get("finished"))
-        time_s = sum(info["lap_times"]) if info.get("finished") else elapsed
+        finished = bool(info.get("finished"))
+        self.finishers += finished
+        time_s = sum(info["lap_times"]) if finished else elapsed
         # from the start line (race_distance), so a car from the grid's back rows is not
         # credited with the metres it drove to reach the line
         entry = (max(0.0, race_length - float(info["race_distance"])), float(time_s), float(info["damage"]))
         if self.best is None or entry[:2] < self.best[:2]:
             self.best = entry
+        if self.recent is not None:
+            self.recent.append((entry, finished))
+
+    def final_finishers(self) -> int:
+        """Finishers among the last ``population`` cars that ended."""
+        return sum(finished for _, finished in self.recent or ())
+
+    @staticmethod
+    def _figures(cars: int, finishers: int, best: tuple | None) -> dict:
+        best = best or (None, None, None)
+        return {"cars": cars, "finishers": finishers, "best_distance_left_m": best[0],
+                "best_time_s": best[1] if finishers else None, "best_damage": best[2]}
 
     def as_dict(self) -> dict:
-        best = self.best or (None, None, None)
-        return {"cars": self.cars, "finishers": self.finishers, "best_distance_left_m": best[0],
-                "best_time_s": best[1] if self.finishers else None, "best_damage": best[2]}
+        run = self._figures(self.cars, self.finishers, self.best)
+        if self.recent is None:
+            return run
+        entries = [entry for entry, _ in self.recent]
+        best = min(entries, key=lambda entry: entry[:2]) if entries else None
+        final = self._figures(len(entries), self.final_finishers(), best)
+        left = final["best_distance_left_m"]
+        return {**final, "population": self.population,
+                "best_distance_left_km": None if left is None else left / 1000.0,
+                "finishers_damage": sorted(entry[2] for entry, finished in self.recent if finished),
+                "run": run}
 
 
 class LearningCostMonitor:
@@ -216,7 +253,10 @@ class LearningCostMonitor:
         self._controller_source = None
         self._calls_seen = simulation_calls()  # every env call up to here is accounted for
         self.env_choices: dict = {}  # the tunable arguments of the method's latest environment
-        self.race_outcomes = RaceOutcomes() if task.success == "finished" else None
+        self.race_outcomes = RaceOutcomes(task.extra.get("population")) if task.success in RACE_SUCCESS else None
+        # a budget in the paper's units: learner episodes (evaluations) the run may start
+        self.evaluations = task.extra.get("evaluations")
+        self._judged = False  # "final_population": the run's success has been judged
         evaluation = task.evaluation or {}
         self.test_seeds = range(0) if "test_seed" not in evaluation else range(
             evaluation["test_seed"], evaluation["test_seed"] + evaluation.get("test_epochs", evaluation["epochs"]))
@@ -237,6 +277,9 @@ class LearningCostMonitor:
         from robo_arena.bench.race_batch import MonitoredRaceBatch
 
         self._check_running()
+        if self.evaluations is not None:
+            raise UserError(f"task {self.task.id} counts its budget in evaluations ({self.evaluations} car "
+                            "episodes) and judges its final population; train it with make_env, one race at a time")
         batch = MonitoredRaceBatch(self, n_races, choices)
         self.env_choices = dict(choices)
         return batch
@@ -393,8 +436,29 @@ class LearningCostMonitor:
         elif record.agent_steps >= self.budget:
             self._stop("budget")
 
+    def _evaluations_spent(self, n: int) -> bool:
+        """Whether starting ``n`` more learner episodes would pass the task's evaluations."""
+        return self.evaluations is not None and self.ledger.started + n > self.evaluations
+
+    def _judge_final_population(self) -> None:
+        """``"final_population"``: solved when the last ``population`` cars raced hold ``target``
+        finishers; the run's figures at success are its final ones (the protocol spends its
+        whole budget before it is judged)."""
+        if self._judged or self.task.success != "final_population":
+            return
+        self._judged = True
+        record = self.record
+        record.best_progress = float(self.race_outcomes.final_finishers())
+        if record.bypassed or record.best_progress < self.task.target:
+            return
+        record.solved = True
+        self._settle_attempts()
+        for name in ("cost", "env_steps", "agent_steps", "wall_time", "attempts", "cpu_time"):
+            setattr(record, f"{name}_at_success", getattr(record, name))
+
     def _stop(self, reason: str) -> None:
         record = self.record
+        self._judge_final_population()
         if not record.solved:
             self._settle_attempts()
         record.stop_reason = reason
@@ -409,6 +473,7 @@ class LearningCostMonitor:
             self.record.stop_reason = "bypassed"
         if not self.stopped:
             self.record.wall_time = time.perf_counter() - self._started
+        self._judge_final_population()
         if not self._settled:  # the method returned by itself: its running episodes end here
             self._settle_attempts()
         if self.race_outcomes is not None:
@@ -430,6 +495,12 @@ class MonitoredEnv(BaseParallelWrapper):
     def reset(self, seed=None, options=None):
         monitor = self._monitor
         monitor.check_seed(seed)
+        monitor._check_running()
+        if monitor._evaluations_spent(sum(map(monitor.is_learner, self.env.possible_agents))):
+            self._abandon_race()  # the last race's cars still on track end here
+            monitor._end_agent_episodes(len(self._numbers))
+            self._numbers = {}
+            monitor._stop("budget")
         monitor._on_reset()
         self._abandon_race()
         monitor._end_agent_episodes(len(self._numbers))  # reset before their end: failed

@@ -250,10 +250,59 @@ PHOTOTAXIS_V0 = Task(
     ),
 )
 
+SEED000_GENERATIONS = 40  # seed 000 Table 3: generations ...
+SEED000_POPULATION = 80  # ... of this many genomes: 6,400 evaluations (Table 3's "No. of simulations")
+SEED000_RACE_STEPS = 3600  # 180 s at 20 Hz: the race's time limit (seed 000 names one, not its length)
+
+RACE_CARS_PER_RACE_V1 = Task(
+    id="race-cars-per-race-v1",
+    description=(
+        "Seed 000's protocol as Table 4 measures it: 40 generations x 80 genomes (6,400 car "
+        "evaluations) racing k at a time on `a_speedway`, wall riding costing damage; the record "
+        "is the final population's finishers and its best car's time, distance left and damage."
+    ),
+    source="seed 000 (simultaneous evolution of neuro-controllers for multiple car-like robots), §4-5, Tables 3-4",
+    env_module="robo_arena.race_v0",
+    env_kwargs=_frozen(
+        dict(
+            track="a_speedway",  # seed 000's A-Speedway, reconstructed
+            crash="damage",
+            damage_model="impulse",  # wall riding costs damage (Table 4's finishers: 19-796)
+            car_collisions=True,  # the k cars of a race are obstacles to each other
+            sensors="torcs",
+            max_laps=1,
+            max_steps=SEED000_RACE_STEPS,
+        )
+    ),
+    tunable=_frozen(
+        dict(
+            n_cars=(1, 2, 4, 8, 10, 16),  # Table 4's rows
+            action_type=("continuous", "discrete"),
+            gearbox=("manual", "automatic"),
+            reward=("progress", "kth"),
+        )
+    ),
+    cost="episodes",
+    success="final_population",
+    target=1,
+    budget=SEED000_GENERATIONS * SEED000_POPULATION * SEED000_RACE_STEPS,  # 23,040,000 agent-steps
+    doc="docs/tasks/race-cars-per-race-v1.md",
+    extra=_frozen(
+        dict(
+            evaluations=SEED000_GENERATIONS * SEED000_POPULATION,
+            population=SEED000_POPULATION,
+            reference=("seed 000 Table 4 (TORCS), final population: k = 1, 2, 4, 10 finish (8, 10, 4, 1 "
+                       "solutions; damage 764, 796, 19, 6924); k = 8, 16 do not (1.465 km, 1.612 km left)"),
+        )
+    ),
+    cost_rule="attempts",
+)
+
 TASKS: Mapping[str, Task] = _frozen(
     {
         task.id: task
-        for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0)
+        for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0,
+                     RACE_CARS_PER_RACE_V1)
     }
 )
 
@@ -262,6 +311,7 @@ TASKS: Mapping[str, Task] = _frozen(
 _TARGETS = {
     "clean_laps": ("clean laps in a row", "a whole number >= 1"),
     "finished": ("cars that finish", "a whole number >= 1"),
+    "final_population": ("cars of the final population that finish", "a whole number >= 1"),
     "evaluation": ("the evaluation score", "a number from 0 to 1"),
 }
 

@@ -2,6 +2,7 @@
 Table 4, judged on the final population, with Table 4's columns in the record."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -117,3 +118,19 @@ def test_v1_refuses_the_race_batch():
     monitor = LearningCostMonitor(get_task(V1))
     with pytest.raises(UserError, match="counts its budget in evaluations"):
         monitor.make_race_batch(2, n_cars=4)
+
+
+def test_a_grid_record_of_v1_carries_table4_and_fits_the_schema():
+    """The BBR driver on a budget of a few races: the grid's record holds the final population's
+    columns (here every car it raced finished) and validates against record_schema.json."""
+    from robo_arena.bench.grid import RunSpec, run_one
+    from robo_arena.bench.store import record_problem
+
+    result = json.loads(json.dumps(run_one(RunSpec(V1, "bbr", 0, budget=2600))))  # as results.jsonl holds it
+    assert record_problem(result) is None  # two 1,244-step laps, then the budget
+    race = result["race"]
+    assert race["population"] == 80 and race["cars"] == race["finishers"] == 2
+    assert 60 < race["best_time_s"] < 65 and race["best_distance_left_km"] == 0.0 and race["best_damage"] == 0.0
+    assert result["solved"] and result["cost"] == 0  # the first evaluation finished
+    bad = {**result, "race": {**race, "best_damage": -1.0}}
+    assert "best_damage" in record_problem(bad)

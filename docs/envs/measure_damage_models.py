@@ -42,3 +42,28 @@ for track in ("a_speedway", "oval"):
             finished = sum(info["finished"] for info in infos)
             distance = ", ".join(f"{info['race_distance']:.0f}" for info in infos) if n_cars == 1 else "-"
             print(f"| {track} | {driving} | {n_cars} | {model} | {damage} | {finished}/{n_cars} | {distance} |")
+
+# Table 4's rows with an imperfect driver: BBR cars with TORCS-level sensor noise on a_speedway,
+# k cars a race, seeds 0-2; the damage of the cars that finished, and how many did.
+print()
+print("| cars a race | damage_model | finishers (of 3 races) | finishers' damage: median, max |")
+print("|---|---|---|---|")
+for n_cars in (1, 2, 4, 8, 10, 16):
+    for model in ("threshold", "impulse"):
+        damage, finishers, cars = [], 0, 0
+        for seed in range(3):
+            env = race_v0.parallel_env(n_cars=n_cars, track="a_speedway", crash="damage", damage_model=model,
+                                       sensor_noise=1.0, max_laps=1, max_steps=3600)
+            observations, infos = env.reset(seed=seed)
+            driver, last = RaceBBR.for_env(env), dict(infos)
+            while env.agents:
+                observations, _, _, _, infos = env.step(driver({a: observations[a] for a in env.agents}))
+                last.update(infos)
+            cars += n_cars
+            for info in last.values():
+                if info["finished"]:
+                    finishers += 1
+                    damage.append(info["damage"])
+        damage.sort()
+        middle = f"{damage[len(damage) // 2]:.0f}, {damage[-1]:.0f}" if damage else "-"
+        print(f"| {n_cars} | {model} | {finishers}/{cars} | {middle} |")

@@ -41,6 +41,13 @@ that no call happened in the process that it neither made itself nor made for an
 (``env.unwrapped.step(...)``, an environment the method built itself). A run that did is
 stopped with reason ``"bypassed"`` and can never count as solved.
 
+A task whose ``extra`` names ``evaluations`` has a budget in the paper's units too: the reset
+that would start more learner episodes than that stops the run (reason ``"budget"``), after
+the cars of the race it ends are recorded. Its success ``"final_population"`` is judged once,
+when training stops: solved when the last ``extra["population"]`` cars that ended a race hold
+``target`` finishers (a GA's final generation, seed 000 Table 4's measure); a finisher during
+training does not stop the run.
+
 Every run records every axis, whatever its task charges: ``attempts`` (the attempts rule of
 :mod:`robo_arena.bench.attempts`: failed learner episodes numbered below the one that
 succeeded), ``cars_destroyed``, ``learner_agent_steps`` (agent-steps of the learner's agents
@@ -153,7 +160,7 @@ class CostRecord:
     wall_time_at_success: float | None = None
     curve: list = field(default_factory=list)  # (agent_steps, cost, best_progress) samples
     evaluations: list = field(default_factory=list)  # (episodes, agent_steps, cost, score), not charged
-    race: dict | None = None  # race tasks with success "finished": seed 000 Table 4's figures (RaceOutcomes)
+    race: dict | None = None  # race tasks (RACE_SUCCESS): seed 000 Table 4's figures (RaceOutcomes)
     bypassed: bool = False  # some environment was reset or stepped behind the monitor's back
     # every axis, whatever the task charges (see the module docstring)
     cost_rule: str = "v0"

@@ -16,9 +16,9 @@ third curve (at the end of the 500 m back straight, where the car arrives fastes
   ``sqrt(1.5 g R)`` = 24 m/s on the axis, far below the ~39 m/s the BBR driver reaches on the straight,
   so a driver must brake there (seed 000's car shifted down instead; ours has no engine
   braking), while a car that only lifts off slides into the outer wall;
-* the lap keeps TORCS's length: the back straight grows by a quarter of the arc length turn 3
-  loses (500 -> 547.1 m), and the rectangle's closure then sets the straight after turn 3
-  (140 -> 200 m) and the pit straight (500 -> 487.1 m);
+* the lap keeps TORCS's length: the back straight grows by half the 94.2 m of arc turn 3 loses
+  (500 -> 547.1 m), and the rectangle's closure then sets the straight after turn 3
+  (140 -> 200 m) and the pit straight (500 -> 487.1 m), which together give back the rest;
 * the start line is where TORCS's is, 250 m before turn 1, with 237.1 m of straight behind it
   for the grid (TORCS: 250 m); the banking of TORCS's file (5-10 deg) is dropped, as seed 000
   says the track has no slopes.
@@ -44,8 +44,9 @@ FIRST_STRAIGHT = 250.0  # m, from the start line to turn 1 (TORCS's file)
 
 
 def _build(tight_radius: float) -> Track:
-    """The rectangle with turn 3 of ``tight_radius``; the back straight grows by a quarter of
-    what turn 3 loses in arc length on each side of the closure, so the lap keeps TORCS's length."""
+    """The rectangle with turn 3 of ``tight_radius``. The back straight grows by half the arc
+    length turn 3 loses; the closure then lengthens the straight after turn 3 and shortens the
+    pit straight so that the straights gain exactly that loss: the lap keeps TORCS's length."""
     back = BACK_STRAIGHT + (RADIUS - tight_radius) * math.pi / 4
     bottom = back + tight_radius - RADIUS  # closure in x: the two long sides match
     down = RADIUS + SIDE_STRAIGHT - tight_radius  # closure in y: the two short sides match

@@ -67,3 +67,21 @@ for n_cars in (1, 2, 4, 8, 10, 16):
         damage.sort()
         middle = f"{damage[len(damage) // 2]:.0f}, {damage[-1]:.0f}" if damage else "-"
         print(f"| {n_cars} | {model} | {finishers}/{cars} | {middle} |")
+
+# How hard the car hits turn 3's wall: one BBR car whose brake command is scaled by b (seed 0).
+print()
+print("| brake scale | damage_model | damage | finished | lap time (s) |")
+print("|---|---|---|---|---|")
+for scale in (1.0, 0.1, 0.06, 0.04, 0.03, 0.02, 0.01, 0.0):
+    for model in ("threshold", "impulse"):
+        env = race_v0.parallel_env(n_cars=1, track="a_speedway", crash="damage", damage_model=model,
+                                   max_laps=1, max_steps=3600)
+        observations, infos = env.reset(seed=0)
+        driver, info = RaceBBR.for_env(env), infos["car_0"]
+        while env.agents:
+            action = driver(observations)["car_0"]
+            action[2] *= scale
+            observations, _, _, _, infos = env.step({"car_0": action})
+            info = infos["car_0"]
+        lap = f"{sum(info['lap_times']):.1f}" if info["finished"] else "-"
+        print(f"| {scale:g} | {model} | {info['damage']:.0f} | {info['finished']} | {lap} |")

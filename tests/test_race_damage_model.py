@@ -1,7 +1,6 @@
 """race_v0's ``damage_model``: "threshold" (the default, every published trajectory) and
 "impulse" (every contact's impulse costs damage, so riding a wall does)."""
 
-import numpy as np
 import pytest
 
 from robo_arena import race_v0

@@ -8,6 +8,9 @@ Sub-commands so far:
   controller and save a GIF or MP4 (``--set NAME=VALUE`` passes environment arguments).
 * ``robo-arena train`` — train one method on one task with one seed; print what it cost.
 * ``robo-arena bench`` — run a grid of methods x tasks x seeds into a results directory.
+* ``robo-arena calibrate TASK`` — the task's calibration record (random, BBR and a learning
+  reference's score and cost, the BBR's difficulty curve) and its plot, under
+  ``results/calibration/``; a task no reference reaches is "unproven" in ``list``.
 * ``robo-arena report DIR`` — build the Markdown report (table, box plots, curves) of a
   results directory; given a directory of grids (``results/``, whose ``published/`` folder holds
   the committed grids and studies) it rebuilds each grid's report and the results page
@@ -148,9 +151,12 @@ def list_environments(args) -> int:
     for env_id in sorted(pettingzoo.parallel_registry):
         if env_id.startswith("robo_arena/"):
             print(f"  {env_id}")
-    print("tasks:")
+    from robo_arena.bench.calibration import calibration_status
+
+    print("tasks (calibration: see docs/tasks/calibration.md):")
     for task in TASKS.values():
-        print(f"  {task.id}: {task.description}")
+        status = calibration_status(task)
+        print(f"  {task.id}{'' if status == 'proven' else f' [{status}]'}: {task.description}")
     print("methods (and the tasks each one trains on):")
     for name, entry in method_entries().items():
         print(f"  {name}: {', '.join(entry.tasks()) or 'no registered task'}")
@@ -218,6 +224,21 @@ def train(args) -> int:
     for key, value in result.items():
         print(f"{key:>14}: {value}")
     print(f"{'curve':>14}: {len(curve)} samples (agent-steps, cost, best progress); last {curve[-1] if curve else None}")
+    return 0
+
+
+def calibrate(args) -> int:
+    from robo_arena.bench.calibration import calibrate as write_calibration
+    from robo_arena.bench.calibration import load_record, page_line
+    from robo_arena.bench.tasks import get_task
+
+    get_task(args.task)  # an unknown task id names the known ones before any work
+    check_output_dir(args.out, "--out")
+    started = time.perf_counter()
+    path = write_calibration(args.task, args.out, quick=args.quick, method=args.method, budget=args.budget)
+    record = load_record(args.task, args.out)
+    print(f"wrote {path} and {path.with_suffix('.png')} ({time.perf_counter() - started:.0f} s)")
+    print(page_line(record))
     return 0
 
 
@@ -295,6 +316,18 @@ def build_parser() -> argparse.ArgumentParser:
                                "(TLS from Dask's configuration; see docs/distributed.md)")
     benching.add_argument("--out", default="results", help="results directory (re-running skips finished runs)")
     benching.set_defaults(func=bench)
+
+    calibrating = commands.add_parser("calibrate", help="write a task's calibration record and plot")
+    calibrating.add_argument("task", help="task id (see `list`)")
+    calibrating.add_argument("--out", default="results/calibration", help="folder of the records and plots")
+    calibrating.add_argument("--quick", action="store_true",
+                             help="fewer noise levels, seeds and episodes (a smoke check, marked quick)")
+    calibrating.add_argument("--method", default=None,
+                             help="run this registered method once (seed 0) as the learning reference "
+                                  "instead of taking the task's committed grid records")
+    calibrating.add_argument("--budget", type=whole_number(1), default=None,
+                             help="agent-steps of the --method run (default: the task's)")
+    calibrating.set_defaults(func=calibrate)
 
     reporting = commands.add_parser("report", help="write the Markdown report of a results directory")
     reporting.add_argument("results", help="a results directory, or a directory of grids (results/)")

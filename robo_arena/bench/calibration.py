@@ -335,13 +335,13 @@ def reached_by(record: dict) -> list[str]:
     return [name for name, ref in record["references"].items() if ref is not None and ref["reached"]]
 
 
-def calibrate(task_id: str, out: str | Path = CALIBRATION_DIR, quick: bool = False, method: str | None = None,
+def calibrate(task_id: str | Task, out: str | Path = CALIBRATION_DIR, quick: bool = False, method: str | None = None,
               budget: int | None = None, published: Path = PUBLISHED_DIR, page: bool | None = None) -> Path:
     """Measure ``task_id``'s references and difficulty curve; write ``<task>.json`` (validated)
     and ``<task>.png`` under ``out`` and (``page``; by default when ``out`` is the repository's
     :data:`CALIBRATION_DIR`, whose records the pages and ``robo-arena list`` read) the
     calibration line of the task's page."""
-    task = get_task(task_id)
+    task = task_id if isinstance(task_id, Task) else get_task(task_id)
     if method is not None:
         from robo_arena.bench.registry import check_method
 
@@ -408,15 +408,21 @@ def validate(record: dict) -> None:
     if error is not None:
         where = "/".join(str(part) for part in error.path) or "(top)"
         raise UserError(f"calibration record of {record.get('task')!r}: {where}: {error.message}")
-    expected = "proven" if reached_by(record) else "unproven"
-    if record["status"] != expected:
-        raise UserError(f"calibration record of {record['task']!r}: status {record['status']!r} but its "
-                        f"references say {expected!r} (reached by: {reached_by(record) or 'none'})")
+    learning = record["references"]["learning"]
+    if learning is not None and learning["reached"] != (learning["solved"] > 0):
+        raise UserError(f"calibration record of {record['task']!r}: the learning reference's reached "
+                        f"({learning['reached']}) disagrees with its {learning['solved']} solved runs")
+    expected = reached_by(record)
+    status = "proven" if expected else "unproven"
+    if record["reached_by"] != expected or record["status"] != status:
+        raise UserError(f"calibration record of {record['task']!r}: status {record['status']!r} (reached by "
+                        f"{record['reached_by']}) but its references say {status!r} (reached by {expected})")
 
 
-def load_record(task_id: str, folder: str | Path = CALIBRATION_DIR) -> dict | None:
-    """The validated calibration record of ``task_id`` in ``folder``, or None if there is none."""
-    path = Path(folder) / f"{task_id}.json"
+def load_record(task_id: str, folder: str | Path | None = None) -> dict | None:
+    """The validated calibration record of ``task_id`` in ``folder`` (default
+    :data:`CALIBRATION_DIR`), or None if there is none."""
+    path = Path(CALIBRATION_DIR if folder is None else folder) / f"{task_id}.json"
     if not path.exists():
         return None
     record = json.loads(path.read_text())
@@ -424,7 +430,7 @@ def load_record(task_id: str, folder: str | Path = CALIBRATION_DIR) -> dict | No
     return record
 
 
-def calibration_status(task: Task, folder: str | Path = CALIBRATION_DIR) -> str:
+def calibration_status(task: Task, folder: str | Path | None = None) -> str:
     """``"proven"`` / ``"unproven"`` (what its record says), ``"stale"`` (a record of another
     configuration of the task: run ``robo-arena calibrate`` again) or ``"uncalibrated"``."""
     record = load_record(task.id, folder)

@@ -37,6 +37,7 @@ nav:
       - rover-route-v0: tasks/rover-route-v0.md
       - phototaxis-v0: tasks/phototaxis-v0.md
       - The attempts cost rule: tasks/cost.md
+      - Calibration records: tasks/calibration.md
   - Baselines:
       - Neuro-evolution: baselines/evolution.md
       - Predator-prey co-evolution: baselines/coevolution.md

@@ -52,7 +52,7 @@ NOISE_LEVELS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.4)
 """The difficulty knob: standard deviation of the noise on the BBR's observations, as a fraction
 of each observation entry's range (``high - low`` of its space), clipped to the space."""
 QUICK_NOISE_LEVELS = (0.0, 0.1, 0.4)
-SEEDS, QUICK_SEEDS = 2, 1  # seeds per noise level
+SEEDS, QUICK_SEEDS = 1, 1  # runs per noise level (a task judged by evaluation: each over its evaluation epochs)
 EPISODES, QUICK_EPISODES = 3, 1  # training episodes a reference plays on a task judged in training
 PAGE_MARK = "<!-- calibration line: written by `robo-arena calibrate`, checked by tests/test_calibration.py -->"
 

@@ -346,7 +346,6 @@ def calibrate(task_id: str | Task, out: str | Path = CALIBRATION_DIR, quick: boo
         from robo_arena.bench.registry import check_method
 
         check_method(method, task)
-    out = Path(out)
     origin = provenance()  # of the code as the run starts
     timings = {}
     started = time.perf_counter()
@@ -363,6 +362,12 @@ def calibrate(task_id: str | Task, out: str | Path = CALIBRATION_DIR, quick: boo
     started = time.perf_counter()
     curve = difficulty_curve(task, QUICK_NOISE_LEVELS if quick else NOISE_LEVELS, QUICK_SEEDS if quick else SEEDS)
     timings["difficulty"] = time.perf_counter() - started
+    record = build_record(task, references, curve, timings, origin, quick)
+    return write_record(task, record, out, page)
+
+
+def build_record(task: Task, references: dict, curve: dict, timings: dict, origin: dict, quick: bool) -> dict:
+    """The validated calibration record of ``task`` from its measured parts."""
     record = {
         "format": FORMAT,
         "task": task.id,
@@ -380,6 +385,13 @@ def calibrate(task_id: str | Task, out: str | Path = CALIBRATION_DIR, quick: boo
     record["reached_by"] = reached_by(record)
     record["status"] = "proven" if record["reached_by"] else "unproven"
     validate(record)
+    return record
+
+
+def write_record(task: Task, record: dict, out: str | Path = CALIBRATION_DIR, page: bool | None = None) -> Path:
+    """Write ``<task>.json`` and ``<task>.png`` under ``out`` and (``page``; by default when
+    ``out`` is the repository's :data:`CALIBRATION_DIR`) the task page's calibration line."""
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{task.id}.json"
     path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")

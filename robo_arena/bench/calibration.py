@@ -54,6 +54,9 @@ of each observation entry's range (``high - low`` of its space), clipped to the 
 QUICK_NOISE_LEVELS = (0.0, 0.1, 0.4)
 SEEDS, QUICK_SEEDS = 1, 1  # runs per noise level (a task judged by evaluation: each over its evaluation epochs)
 EPISODES, QUICK_EPISODES = 3, 1  # training episodes a reference plays on a task judged in training
+FIXED_BUDGET = 120_000
+"""Agent-steps a fixed policy plays at most on a task judged in training: one car's whole
+episode of race-clean-laps-v0, so a one-car BBR run is never cut short."""
 PAGE_MARK = "<!-- calibration line: written by `robo-arena calibrate`, checked by tests/test_calibration.py -->"
 
 
@@ -220,9 +223,11 @@ def play_fixed_policy(task: Task, policy: str, seed: int, sigma: float = 0.0, ep
     """One monitored run of a fixed policy (``"bbr"`` or ``"random"``) on ``task``: its score
     (the task's success measure: clean laps, finishers or the evaluation score), whether it
     reached the target and the task's cost it was charged (``cost`` at success, else None;
-    ``cost_spent``), with ``sigma`` noise on its observations."""
+    ``cost_spent``), with ``sigma`` noise on its observations. It plays until its first
+    evaluation, or on a task judged in training ``episodes`` episodes and at most
+    :data:`FIXED_BUDGET` agent-steps."""
     method = BBRMethod() if policy == "bbr" else RandomPolicy()
-    monitor = LearningCostMonitor(task)
+    monitor = LearningCostMonitor(task, budget=None if task.evaluation else min(task.budget, FIXED_BUDGET))
     started = time.perf_counter()
     try:
         method.train(task, _CalibrationMonitor(monitor, sigma, seed, episodes), seed)

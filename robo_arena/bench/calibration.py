@@ -38,7 +38,7 @@ from pettingzoo.utils import BaseParallelWrapper
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
 from robo_arena.bench.provenance import provenance, task_settings
 from robo_arena.bench.reference_methods import BBRMethod
-from robo_arena.bench.tasks import TASKS, Task, get_task
+from robo_arena.bench.tasks import Task, get_task
 from robo_arena.errors import UserError
 
 FORMAT = "robo_arena.calibration/1"
@@ -97,7 +97,7 @@ class _CalibrationEnv(BaseParallelWrapper):
     """The monitor's environment with noise on the learner's observations, stopping the run at
     the reset after ``stop()`` says so."""
 
-    def __init__(self, env, owner: "_CalibrationMonitor"):
+    def __init__(self, env, owner: _CalibrationMonitor):
         super().__init__(env)
         self.owner = owner
 
@@ -179,7 +179,11 @@ class RandomPolicy:
         learner = next(agent for agent in env.possible_agents if monitor.is_learner(agent))
         space = env.action_space(learner)
         if task.env_module.endswith("predator_prey_v0"):
-            from robo_arena.envs.predator_prey.heuristic import PredatorBBR, PreyBBR, TeamPolicy
+            from robo_arena.envs.predator_prey.heuristic import (
+                PredatorBBR,
+                PreyBBR,
+                TeamPolicy,
+            )
 
             config = env.unwrapped.config
             wheels = _RandomWheels(space, np.random.default_rng([seed, 1]))

@@ -40,6 +40,7 @@ nav:
       - phototaxis-v0: tasks/phototaxis-v0.md
       - race-cars-per-race-v1: tasks/race-cars-per-race-v1.md
       - The attempts cost rule: tasks/cost.md
+      - Calibration records: tasks/calibration.md
   - Baselines:
       - Neuro-evolution: baselines/evolution.md
       - Predator-prey co-evolution: baselines/coevolution.md

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 
+from robo_arena.bench.findings import register_findings
 from robo_arena.bench.registry import register_method
 
 RACE = ("robo_arena.race_v0",)
@@ -84,6 +85,9 @@ TASKS_ONLY = {
 
 
 def register() -> None:
-    """Register every method of :data:`METHODS` (the ``robo_arena.methods`` entry point)."""
+    """Register every method of :data:`METHODS` (the ``robo_arena.methods`` entry point), and the
+    papers' findings (:data:`baselines.findings.PAPER_FINDINGS`, imported when the results page
+    is built) for the results page."""
     for name, (path, envs, description) in METHODS.items():
         register_method(name, LazyFactory(path), envs=envs, tasks=TASKS_ONLY.get(name), description=description)
+    register_findings("baselines", "baselines.findings:PAPER_FINDINGS")

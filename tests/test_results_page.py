@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from baselines.findings import PAPER_FINDINGS
 from robo_arena.bench import findings
 from robo_arena.bench.findings import (
     HELD,
@@ -15,6 +16,7 @@ from robo_arena.bench.findings import (
     VERDICTS,
     Data,
     Finding,
+    FindingSet,
     Measurement,
     compare_costs,
     compare_scores,
@@ -22,6 +24,8 @@ from robo_arena.bench.findings import (
     equivalence_verdict,
     mean_difference,
     p_value_verdict,
+    register_findings,
+    registered_findings,
 )
 from robo_arena.bench.grid import append_result
 from robo_arena.bench.results_page import headline_table, readme_headline, render_results_page
@@ -42,8 +46,8 @@ def test_committed_results_page_is_rebuilt_byte_for_byte(tmp_path):
 def test_every_finding_has_a_row_with_n_and_a_ci_or_a_reason():
     page = (ROOT / "docs" / "results.md").read_text()
     rows = [line for line in page.splitlines() if line.startswith("| seed") or line.startswith("| SPEC")]
-    assert len(rows) == len(findings.FINDINGS)
-    for finding, row in zip(findings.FINDINGS, rows):
+    assert len(rows) == len(PAPER_FINDINGS.findings)
+    for finding, row in zip(PAPER_FINDINGS.findings, rows):
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert finding.id in cells[1]
         verdict = cells[-1].split(" (our data: ")[0].strip("*")
@@ -67,7 +71,7 @@ def test_decision_rules_come_before_the_numbers():
 
 
 def test_no_finding_about_evolved_controllers_is_credited_from_bbr_only_data(tmp_path):
-    for finding in findings.FINDINGS:
+    for finding in PAPER_FINDINGS.findings:
         if finding.evolved_claim and finding.fixed_data_only:
             m = finding.assess(Data(ROOT / "results"), tmp_path / f"{finding.id}.png")
             assert m.verdict in (NOT_COMPARABLE, NOT_RUN), finding.id
@@ -82,6 +86,30 @@ def test_no_finding_about_evolved_controllers_is_credited_from_bbr_only_data(tmp
     assert other_budget.assess(None, tmp_path / "y.png").why_not_comparable == "budget: a quarter"
     same = Finding("z", "seed 001", "claim", "ref", (), held, evolved_claim=True)
     assert same.assess(None, tmp_path / "z.png").verdict == HELD  # evolved claim, evolved data, same conditions
+
+
+def test_the_page_shows_the_registered_findings_and_the_harness_names_none(tmp_path, monkeypatch):
+    """The harness holds no finding: the page measures what packages register (the papers'
+    from baselines, through its entry point; here also one of a package of its own)."""
+    assert PAPER_FINDINGS in registered_findings()
+    harness = (ROOT / "robo_arena" / "bench" / "findings.py").read_text() + \
+        (ROOT / "robo_arena" / "bench" / "results_page.py").read_text()
+    assert "seed003" not in harness and "baselines.studies" not in harness and "rankga" not in harness
+
+    def measure(data, figure):
+        return Measurement("ours: 3 of 3", "3", "[1, 3]", HELD)
+
+    mine = FindingSet((Finding("my-claim", "seed 009", "my claim", "the paper's figure", ("my-grid",), measure),),
+                      {"my-grid": ("my command", "my scale")}, source="my_package/findings.py")
+    monkeypatch.setitem(findings._SETS, "my_package", mine)
+    (tmp_path / "published" / "my-grid").mkdir(parents=True)
+    page = render_results_page(tmp_path, tmp_path / "page" / "results.md")
+    assert "edit baselines/findings.py or my_package/findings.py or add results" in page
+    assert "| `my-grid/` | `my command` | my scale |" in page
+    rows = [line for line in page.splitlines() if line.startswith(("| seed", "| SPEC"))]
+    assert len(rows) == len(PAPER_FINDINGS.findings) + 1 and rows[-1].startswith("| seed 009 |")
+    with pytest.raises(TypeError, match="FindingSet"):
+        register_findings("broken", [mine])
 
 
 def test_readme_headline_table_is_the_generated_one():

@@ -1,4 +1,4 @@
-"""The source papers' findings, each re-measured from committed results files.
+"""Findings: claims of a paper re-measured from committed results files, and the verdict rules.
 
 A :class:`Finding` names a claim of one of the seed papers, where our data for it lives
 (a grid of the harness under ``results/published/<task>/`` or a study's JSON lines), the ways
@@ -18,11 +18,19 @@ the log-rank test on Kaplan-Meier curves; success counts by Fisher's exact test;
 Welch's t interval (:mod:`robo_arena.bench.stats`). There is no resampling, so the page is a
 pure function of the results files: :func:`robo_arena.bench.results_page.write_results_page`
 rebuilds ``docs/results.md`` byte for byte.
+
+The harness itself names no paper, method or finding. A package registers its findings with
+:func:`register_findings` (a :class:`FindingSet`: the findings, how each results folder was
+made, and the file a reader edits), from the function its ``robo_arena.methods`` entry point
+names (:func:`baselines.registration.register` registers :mod:`baselines.findings`); the
+results page reads :func:`registered_findings`. The helpers below (verdicts, formatting,
+figures, :func:`compare_costs`, :func:`compare_scores`) are what a finding's measure uses.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import importlib
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -83,7 +91,7 @@ class Finding:
     paper: str
     claim: str
     reference: str  # the paper's own figures
-    sources: tuple[str, ...]  # results folders it reads (under results/published/; SCALE says how made)
+    sources: tuple[str, ...]  # results folders it reads (under results/published/; the set's scale says how made)
     measure: Callable[["Data", Path], Measurement]
     differs: tuple[str, ...] = ()  # how our conditions differ from the paper's ("axis: ours vs theirs")
     evolved_claim: bool = False  # the paper's claim is about evolved (trained) controllers
@@ -177,43 +185,43 @@ def best_evaluation(record: dict) -> float:
     return max((e[3] for e in record.get("evaluations") or ()), default=0.0)
 
 
-def _fmt(value: float, digits: int = 2) -> str:
+def fmt_number(value: float, digits: int = 2) -> str:
     text = f"{value:,.{digits}f}"
     return "0" + text[2:] if text.startswith("-0") and float(text) == 0 else text
 
 
-def _p(value: float) -> str:
+def fmt_p(value: float) -> str:
     return "< 0.001" if value < 0.001 else f"= {value:.3f}"
 
 
-def _interval(low: float, high: float, digits: int = 2) -> str:
+def fmt_interval(low: float, high: float, digits: int = 2) -> str:
     if np.isnan(low) or np.isnan(high):
         return "[no spread]"
-    return f"[{_fmt(low, digits)}, {_fmt(high, digits)}]"
+    return f"[{fmt_number(low, digits)}, {fmt_number(high, digits)}]"
 
 
-def _mean_ci(values, digits: int = 2) -> str:
-    return f"{_fmt(float(np.mean(values)), digits)} {_interval(*mean_interval(values), digits)}"
+def fmt_mean_ci(values, digits: int = 2) -> str:
+    return f"{fmt_number(float(np.mean(values)), digits)} {fmt_interval(*mean_interval(values), digits)}"
 
 
-def _rate(successes: int, runs: int) -> str:
+def fmt_rate(successes: int, runs: int) -> str:
     low, high = wilson_interval(successes, runs)
     return f"{successes}/{runs} [{low:.2f}, {high:.2f}]"
 
 
-def _km_median(records) -> str:
+def fmt_km_median(records) -> str:
     median = km_median(kaplan_meier([r["cost"] for r in records], [r["solved"] for r in records]))
     censored = sum(not r["solved"] for r in records)
     if median is None:
         return f"median not reached ({censored} of {len(records)} censored)"
-    return f"median {_fmt(median, 0)}" + (f" ({censored} of {len(records)} censored)" if censored else "")
+    return f"median {fmt_number(median, 0)}" + (f" ({censored} of {len(records)} censored)" if censored else "")
 
 
 # ---------------------------------------------------------------------------------------------
 # figures
 
 
-def _figure(width: float = 6.4, height: float = 3.6):
+def new_figure(width: float = 6.4, height: float = 3.6):
     from matplotlib.figure import Figure
 
     return Figure(figsize=(width, height), dpi=100)
@@ -227,9 +235,9 @@ def save_figure(figure, path: Path) -> Path:
     return path
 
 
-def _strip_plot(groups: dict[str, list[float]], ylabel: str, title: str, path: Path, hline=None) -> Path:
+def strip_plot(groups: dict[str, list[float]], ylabel: str, title: str, path: Path, hline=None) -> Path:
     """One column of dots per group with its mean and 95 % t interval (where there is spread)."""
-    figure = _figure()
+    figure = new_figure()
     axes = figure.add_subplot()
     for i, (name, values) in enumerate(groups.items()):
         values = np.asarray(values, float)
@@ -253,13 +261,13 @@ def _strip_plot(groups: dict[str, list[float]], ylabel: str, title: str, path: P
 # measurements
 
 
-def _not_run(missing: str) -> Measurement:
+def not_run(missing: str) -> Measurement:
     return Measurement(ours=f"not run here: {missing}", n="0", ci="—", verdict=NOT_RUN)
 
 
-def _survival_plot(groups: dict[str, list[dict]], xlabel: str, title: str, path: Path) -> Path:
+def survival_plot(groups: dict[str, list[dict]], xlabel: str, title: str, path: Path) -> Path:
     """The Kaplan-Meier curves of cost to success, one step line per method."""
-    figure = _figure()
+    figure = new_figure()
     axes = figure.add_subplot()
     for i, (name, records) in enumerate(groups.items()):
         curve = kaplan_meier([r["cost"] for r in records], [r["solved"] for r in records])
@@ -283,7 +291,7 @@ def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path
     Kaplan-Meier curves of cost to success; Fisher's exact test of the success counts beside."""
     a, b = data.grid(folder, better), data.grid(folder, worse)
     if not a or not b:
-        return _not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
+        return not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
     cost_a, cost_b = [r["cost"] for r in a], [r["cost"] for r in b]
     flags_a, flags_b = [bool(r["solved"]) for r in a], [bool(r["solved"]) for r in b]
     solved_a, solved_b = sum(flags_a), sum(flags_b)
@@ -294,8 +302,8 @@ def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path
     detail = [
         f"Budget {', '.join(f'{x:,}' for x in budgets)} agent-steps per run; a run that did not reach the target "
         "is censored: what it cost in the whole budget is a lower bound of its cost, never averaged as if solved.",
-        f"Reached the target (95 % Wilson): {better} {_rate(solved_a, len(a))}, {worse} {_rate(solved_b, len(b))}; "
-        f"Fisher's exact test, one-sided: {better} more often p {_p(more)}, less often p {_p(less)}.",
+        f"Reached the target (95 % Wilson): {better} {fmt_rate(solved_a, len(a))}, {worse} {fmt_rate(solved_b, len(b))}; "
+        f"Fisher's exact test, one-sided: {better} more often p {fmt_p(more)}, less often p {fmt_p(less)}.",
     ]
     if logrank is None:
         verdict = INCONCLUSIVE
@@ -310,17 +318,17 @@ def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path
     else:
         cheaper, dearer = logrank
         verdict = p_value_verdict(cheaper, dearer)
-        ci = f"log-rank, one-sided: {better} cheaper p {_p(cheaper)}, dearer p {_p(dearer)}"
+        ci = f"log-rank, one-sided: {better} cheaper p {fmt_p(cheaper)}, dearer p {fmt_p(dearer)}"
     if spread:
         solved_costs = {name: [c for c, ok in zip(costs, flags) if ok]
                         for name, costs, flags in ((better, cost_a, flags_a), (worse, cost_b, flags_b))}
         detail.append("Spread of the solved runs' costs (standard deviation): " + ", ".join(
-            f"{name} {_fmt(float(np.std(c, ddof=1)), 0)}" if len(c) > 1 else f"{name} — ({len(c)} solved)"
+            f"{name} {fmt_number(float(np.std(c, ddof=1)), 0)}" if len(c) > 1 else f"{name} — ({len(c)} solved)"
             for name, c in solved_costs.items()) + "; the verdict judges the cost to success only (too few runs "
             "to test a difference of spreads).")
-    ours = (f"{label} to reach the target on `{task}` (Kaplan-Meier): {better} {_km_median(a)}, "
-            f"{worse} {_km_median(b)}")
-    figure = _survival_plot({better: a, worse: b}, label, task, figure)
+    ours = (f"{label} to reach the target on `{task}` (Kaplan-Meier): {better} {fmt_km_median(a)}, "
+            f"{worse} {fmt_km_median(b)}")
+    figure = survival_plot({better: a, worse: b}, label, task, figure)
     return Measurement(ours, f"{len(a)} + {len(b)}", ci, verdict, tuple(detail), figure)
 
 
@@ -330,410 +338,66 @@ def compare_scores(data: Data, folder: str, better: str, worse: str, figure: Pat
     less than :data:`EQUIVALENCE_MARGIN`)."""
     a, b = data.grid(folder, better), data.grid(folder, worse)
     if not a or not b:
-        return _not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
+        return not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
     score_a, score_b = [score(r) for r in a], [score(r) for r in b]
     diff, low, high = mean_difference(score_a, score_b)
     verdict = equivalence_verdict(low, high) if equivalent else directional_verdict(low, high)
-    ours = (f"{label} on `{a[0]['task']}`: {better} {_mean_ci(score_a)}, {worse} {_mean_ci(score_b)}")
+    ours = (f"{label} on `{a[0]['task']}`: {better} {fmt_mean_ci(score_a)}, {worse} {fmt_mean_ci(score_b)}")
     detail = [f"Budget {a[0]['budget']:,} agent-steps per run; score = {label}; intervals: 95 % t (Welch's for "
               "the difference).",
-              f"Interquartile mean: {better} {_fmt(iqm(score_a))}, {worse} {_fmt(iqm(score_b))}; probability that "
-              f"a {better} run scores higher than a {worse} run: {_fmt(probability_of_improvement(score_a, score_b))}."]
+              f"Interquartile mean: {better} {fmt_number(iqm(score_a))}, {worse} {fmt_number(iqm(score_b))}; probability that "
+              f"a {better} run scores higher than a {worse} run: {fmt_number(probability_of_improvement(score_a, score_b))}."]
     if equivalent:
         detail.append(f"\"Differ little\" is read as: the 95 % interval of the difference lies within "
                       f"±{EQUIVALENCE_MARGIN}.")
     if np.isnan(low):
         detail.append("Why not decided: every run scored the same, so no interval can be estimated.")
-    figure = _strip_plot({better: score_a, worse: score_b}, label, a[0]["task"], figure,
+    figure = strip_plot({better: score_a, worse: score_b}, label, a[0]["task"], figure,
                          hline=a[0].get("target"))
-    return Measurement(ours, f"{len(a)} + {len(b)}", f"{better} − {worse}: {_fmt(diff)} {_interval(low, high)}",
+    return Measurement(ours, f"{len(a)} + {len(b)}", f"{better} − {worse}: {fmt_number(diff)} {fmt_interval(low, high)}",
                        verdict, tuple(detail), figure)
 
 
-def seed003_ga_vs_ppo(data: Data, figure: Path) -> Measurement:
-    return compare_costs(data, "race-clean-laps-v0", "ga-seed003", "ppo", figure, "cars destroyed", spread=True)
+# ---------------------------------------------------------------------------------------------
+# the registry of findings
 
 
-def seed003_cars_per_generation(data: Data, figure: Path) -> Measurement:
-    return compare_costs(data, "race-clean-laps-v0", "ga-seed003", "ga-seed003-c5", figure, "cars destroyed")
+@dataclass(frozen=True)
+class FindingSet:
+    """What a package contributes to the results page.
+
+    * ``findings``: measured and shown in this order;
+    * ``scale``: published folder name -> (the command that made it, why at that scale);
+    * ``source``: the file a reader edits to change them (named on the page).
+    """
+
+    findings: tuple[Finding, ...]
+    scale: dict[str, tuple[str, str]] = field(default_factory=dict)
+    source: str = ""
 
 
-CARS_PER_RACE_METHODS = {1: "rankga-seed000-k1", 2: "rankga-seed000-k2", 4: "rankga-seed000-k4",
-                         8: "rankga-seed000", 16: "rankga-seed000-k16"}
+_SETS: dict[str, FindingSet | str] = {}  # name -> the set, or "module:attribute" where it lives
 
 
-def seed000_cars_per_race(data: Data, figure: Path) -> Measurement:
-    folder = "race-cars-per-race-v0"
-    runs = {k: data.grid(folder, method) for k, method in CARS_PER_RACE_METHODS.items()}
-    missing = [CARS_PER_RACE_METHODS[k] for k, r in runs.items() if not r]
-    if missing:
-        return _not_run(f"no runs of {', '.join(missing)} in results/published/{folder}/")
-    few = [float(r["solved"]) for k in (1, 2, 4) for r in runs[k]]
-    many = [float(r["solved"]) for k in (8, 16) for r in runs[k]]
-    left = {k: [r["race"]["best_distance_left_m"] for r in rs] for k, rs in runs.items()}
-    finishers = {k: [r["race"]["finishers"] for r in rs] for k, rs in runs.items()}
-    rho, p_value = stats.spearmanr([k for k, v in left.items() for _ in v], [x for v in left.values() for x in v])
-    detail = [
-        "| cars per race | runs | a car finished (runs, 95 % Wilson) | finishers (mean) | best car's distance left "
-        "(m, median) | best time (s, median) | best car's damage (median) | agent-steps to the first finish "
-        "(Kaplan-Meier median) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for k, rs in runs.items():
-        times = [r["race"]["best_time_s"] for r in rs if r["race"]["best_time_s"] is not None]
-        to_finish = km_median(kaplan_meier([r["agent_steps"] for r in rs], [r["solved"] for r in rs]))
-        detail.append(
-            f"| {k} | {len(rs)} | {_rate(sum(r['solved'] for r in rs), len(rs))} | {np.mean(finishers[k]):.1f} | "
-            f"{np.median(left[k]):,.0f} | {f'{np.median(times):.1f}' if times else '—'} | "
-            f"{np.median([r['race']['best_damage'] for r in rs]):,.0f} | "
-            f"{f'{to_finish:,.0f}' if to_finish is not None else 'not reached'} |"
-        )
-    detail.append(f"Budget {runs[1][0]['budget']:,} agent-steps per run (the task's default is 10,000,000). "
-                  f"Spearman's rank correlation of cars per race with the best car's distance left: "
-                  f"rho = {rho:.2f} (p = {p_value:.3f}).")
-    if sum(few) + sum(many) == 0:
-        verdict = INCONCLUSIVE
-        ci = "—"
-        detail.append("Why not decided: no run finished the lap within the budget, so finishing cannot "
-                      "collapse; the distance-left column is the only one of Table 4's that varies.")
-        ours = (f"no car finished at any k within the budget; median distance left "
-                f"{', '.join(f'k={k}: {np.median(v):,.0f} m' for k, v in left.items())}")
-    else:
-        more, less = compare_success(int(sum(few)), len(few), int(sum(many)), len(many))
-        verdict = p_value_verdict(more, less)
-        ci = (f"finishing k ≤ 4 {_rate(int(sum(few)), len(few))}, k ≥ 8 {_rate(int(sum(many)), len(many))}; "
-              f"Fisher, one-sided: k ≤ 4 more often p {_p(more)}")
-        ours = f"a car finished in {int(sum(few))}/{len(few)} runs with k ≤ 4 and {int(sum(many))}/{len(many)} with k ≥ 8"
-    fig = _figure(9.0, 3.6)
-    left_axes, right_axes = fig.subplots(1, 2)
-    ks = list(runs)
-    left_axes.boxplot([[r["agent_steps"] for r in runs[k]] for k in ks], tick_labels=[str(k) for k in ks])
-    left_axes.set_xlabel("cars per race (k)")
-    left_axes.set_ylabel("agent-steps to the first finish\n(the budget when none)")
-    right_axes.bar([str(k) for k in ks], [np.mean([r["solved"] for r in runs[k]]) for k in ks], color="C1")
-    right_axes.set_xlabel("cars per race (k)")
-    right_axes.set_ylabel("share of runs in which a car finished")
-    right_axes.set_ylim(0, 1)
-    save_figure(fig, figure)
-    return Measurement(ours, " + ".join(str(len(r)) for r in runs.values()), ci, verdict, tuple(detail), figure)
+def register_findings(name: str, finding_set: FindingSet | str) -> None:
+    """Register ``finding_set`` (a :class:`FindingSet`, or ``"module:attribute"`` naming one,
+    imported only when the results page is built) under ``name``; a second registration of a
+    name replaces the first. Sets are shown in the order of their first registration."""
+    if not isinstance(finding_set, (FindingSet, str)):
+        raise TypeError(f"register_findings({name!r}): a FindingSet or 'module:attribute', got {finding_set!r}")
+    _SETS[name] = finding_set
 
 
-def _capture_comparison(data: Data, figure: Path, better: tuple, worse: tuple, names: tuple,
-                        title: str) -> Measurement:
-    """Claim: the BBR predator catches more in condition ``better`` (arena, predator_light)
-    than in ``worse``."""
-    records = sorted(data.records("predator-prey-arena-v0"), key=lambda r: r["seed"])
+def registered_findings() -> list[FindingSet]:
+    """Every registered set, after the method registry has loaded its entry points (which is
+    where packages register their findings)."""
+    from robo_arena.bench.registry import REGISTRY
 
-    def rates(arena: str, light: bool) -> list[float]:
-        return [r["capture_rate"] for r in records if r["arena"] == arena and r["predator_light"] == light]
-
-    a, b = rates(*better), rates(*worse)
-    if not a or not b:
-        return _not_run("no records in results/published/predator-prey-arena-v0/")
-    diff, low, high = mean_difference(a, b)
-    verdict = directional_verdict(low, high)
-    epochs = records[0]["epochs"]
-    ours = f"BBR predator's capture rate vs the BBR prey: {names[0]} {_mean_ci(a)}, {names[1]} {_mean_ci(b)}"
-    detail = [f"{len(a)} runs of {epochs} epochs per condition (switched starts; the same starts in every condition); "
-              "intervals: 95 % t (Welch's for the difference)."]
-    _strip_plot({names[0]: a, names[1]: b}, "capture rate", title, figure)
-    return Measurement(ours, f"{len(a)} + {len(b)} runs of {epochs} epochs",
-                       f"{names[0]} − {names[1]}: {_fmt(diff)} {_interval(low, high)}", verdict, tuple(detail), figure)
-
-
-def seed004_obstacles_favour_prey(data: Data, figure: Path) -> Measurement:
-    # claim: capture rate lower in the obstacle arena, i.e. empty - obstacles > 0
-    return _capture_comparison(data, figure, ("empty", False), ("obstacles", False), ("empty", "obstacles"),
-                               "fixed behaviours: empty vs obstacle arena")
-
-
-def seed004_light_helps_predator_bbr(data: Data, figure: Path) -> Measurement:
-    return _capture_comparison(data, figure, ("obstacles", True), ("obstacles", False),
-                               ("with light sensors", "without"), "BBR predator in the obstacle arena")
-
-
-def seed004_light_helps_predator_ga(data: Data, figure: Path) -> Measurement:
-    return compare_scores(data, "hunt-v0", "ga-seed004-light", "ga-seed004", figure,
-                          "best evaluation capture rate")
-
-
-def seed004_modular_worse(data: Data, figure: Path) -> Measurement:
-    return compare_scores(data, "hunt-v0", "ga-seed004-light", "ga-seed004-modular", figure,
-                          "best evaluation capture rate")
-
-
-def _master_regressions(master: list[float]) -> float:
-    """How much a champion's master fitness falls below its predecessor's, per generation."""
-    m = np.asarray(master, float)
-    return float(np.mean(np.maximum(0.0, m[:-1] - m[1:]))) if len(m) > 1 else 0.0
-
-
-def seed004_depth_steadier(data: Data, figure: Path) -> Measurement:
-    import json
-
-    folder = data.root / "coevolution-seed004"
-    summaries = sorted(folder.glob("seed*/summary.json")) if folder.is_dir() else []
-    if not summaries:
-        return _not_run("no co-evolution summaries in results/published/coevolution-seed004/")
-    summaries = [json.loads(path.read_text()) for path in summaries]
-    by_depth: dict[int, list[dict]] = {}
-    for summary in summaries:
-        for result in summary["results"]:
-            by_depth.setdefault(result["depth"], []).append(result)
-    if not {1, 10} <= set(by_depth):
-        return _not_run("the co-evolution summaries lack depth 1 or depth 10")
-    falls = {d: [_master_regressions(r["master_predator"]) + _master_regressions(r["master_prey"]) for r in rs]
-             for d, rs in by_depth.items()}
-    diff, low, high = mean_difference(falls[1], falls[10])
-    verdict = directional_verdict(low, high)
-    detail = ["Steadiness = the mean fall of a champion's master fitness below its predecessor's, per "
-              "generation, predator plus prey (0: master fitness never falls)."]
-    flat = all(len(set(r["master_predator"])) == 1 and len(set(r["master_prey"])) == 1
-               for rs in by_depth.values() for r in rs)
-    if flat:
-        verdict = INCONCLUSIVE
-        detail.append("Why not decided: every master-fitness curve is flat (no champion ever caught an opposing "
-                      "champion in the CIAO games), so there is nothing to be steady or unsteady about; the "
-                      "reduced run only shows seed 004's initial bootstrapping phase.")
-    settings = summaries[0]["settings"]
-    detail.append(f"Per run: population {settings['pop']}, {settings['generations']} generations, "
-                  f"{settings['epochs']} epochs a pairing (seed 004: 100, 500, 4).")
-    fig = _figure(9.0, 3.4)
-    for axes, depth in zip(fig.subplots(1, 2), (1, 10)):
-        for i, result in enumerate(by_depth[depth]):
-            axes.plot(result["master_predator"], color="C0", alpha=0.7, label="predator" if i == 0 else None)
-            axes.plot(result["master_prey"], color="C1", alpha=0.7, label="prey" if i == 0 else None)
-        axes.set_title(f"hall-of-fame depth {depth}", fontsize="medium")
-        axes.set_xlabel("generation")
-        axes.set_ylabel("master fitness")
-        axes.set_ylim(-0.05, 1.05)
-        axes.legend(fontsize="small")
-    save_figure(fig, figure)
-    ours = (f"mean fall of master fitness per generation: depth 1 {_mean_ci(falls[1], 3)}, "
-            f"depth 10 {_mean_ci(falls[10], 3)}")
-    return Measurement(ours, f"{len(falls[1])} + {len(falls[10])}",
-                       f"depth 1 − depth 10: {_fmt(diff, 3)} {_interval(low, high, 3)}", verdict, tuple(detail), figure)
-
-
-def seed002_bbr_vs_ga(data: Data, figure: Path) -> Measurement:
-    folder = "rover-route-v0"
-    bbr, ga = data.grid(folder, "bbr"), data.grid(folder, "ga-seed002")
-    if not bbr or not ga:
-        return _not_run(f"no runs of {'bbr' if not bbr else 'ga-seed002'} in results/published/{folder}/")
-    a, b = [float(r["solved"]) for r in bbr], [float(r["solved"]) for r in ga]
-    more, less = compare_success(int(sum(a)), len(a), int(sum(b)), len(b))
-    verdict = p_value_verdict(more, less)
-    if verdict == HELD and min(a) < 1:
-        verdict = INCONCLUSIVE  # the claim is that the BBR always completes both routes
-    best = [best_evaluation(r) for r in ga]
-    ours = (f"runs whose controller took the beacon's route in 10 of 10 evaluation episodes (5 lit, 5 unlit): "
-            f"bbr {int(sum(a))}/{len(a)}, ga-seed002 {int(sum(b))}/{len(b)} (its best evaluation score "
-            f"{_mean_ci(best)})")
-    detail = [f"Budget {ga[0]['budget']:,} agent-steps per run (the task's default: 15,000,000, seed 002's "
-              "80 genomes x 100 generations)."]
-    _strip_plot({"bbr": [best_evaluation(r) for r in bbr], "ga-seed002": best}, "best evaluation score", folder,
-                figure, hline=1.0)
-    return Measurement(ours, f"{len(a)} + {len(b)}",
-                       f"bbr {_rate(int(sum(a)), len(a))}, ga {_rate(int(sum(b)), len(b))}; Fisher, one-sided: "
-                       f"bbr more often p {_p(more)}", verdict, tuple(detail), figure)
-
-
-def seed001_mutation(data: Data, figure: Path) -> Measurement:
-    return compare_scores(data, "phototaxis-v0", "ga-seed001-trnn", "ga-seed001-trnn-total", figure,
-                          "best evaluation reach rate", equivalent=True)
-
-
-def seed001_presel(data: Data, figure: Path) -> Measurement:
-    return compare_scores(data, "phototaxis-v0", "ga-seed001-trnn", "ga-seed001-trnn-random", figure,
-                          "best evaluation reach rate")
-
-
-def generalisation(data: Data, figure: Path) -> Measurement:
-    records = data.records("generalisation-v0")
-    trained = {train: sorted((r for r in records if r["train"] == train), key=lambda r: r["seed"])
-               for train in ("circuit", "random")}
-    if not trained["circuit"] or not trained["random"]:
-        return _not_run("no records in results/published/generalisation-v0/")
-
-    def score(record, test):
-        return float(np.mean(record["test"][test]["lap_fraction"]))
-
-    own = [score(r, "circuit") for r in trained["circuit"]]
-    unseen = [score(r, "random-heldout") for r in trained["circuit"]]
-    split = [score(r, "random-heldout") for r in trained["random"]]
-    diff, low, high = mean_difference(own, unseen, paired=True)
-    gain, gain_low, gain_high = mean_difference(split, unseen)
-    # held: circuit-trained drivers lose on unseen tracks AND drivers trained on many tracks do
-    # better there; a driver that has not learned its own track cannot show either
-    drop, helps = directional_verdict(low, high), directional_verdict(gain_low, gain_high)
-    verdict = HELD if drop == helps == HELD else NOT_HELD if NOT_HELD in (drop, helps) else INCONCLUSIVE
-    bbr = [r for r in records if r["train"] == "bbr"]
-    detail = [
-        f"Drivers evolved with seed 003's GA ({trained['circuit'][0]['generations']} generations of 10 cars) on "
-        "`circuit`, or on random tracks of a training split (reset seeds 0-49); each best driver then "
-        f"drives alone on {len(trained['circuit'][0]['test']['random-heldout']['lap_fraction'])} held-out random "
-        "tracks (reset seeds from 10,000). Score: the share of one lap driven before a crash or a stall.",
-        f"Drivers trained on random tracks, on held-out random tracks: {_mean_ci(split)}; minus the "
-        f"circuit-trained drivers there: {_fmt(gain)} {_interval(gain_low, gain_high)}. The verdict needs both: "
-        "circuit-trained drivers lose on unseen tracks, and training on many tracks helps there.",
-    ]
-    if float(np.mean(own)) < 0.5:
-        verdict = INCONCLUSIVE
-        detail.append(f"Why not decided: the circuit-trained drivers cover only {np.mean(own):.2f} of a lap of "
-                      "their own track at this budget, so a drop on unseen tracks cannot be told from not "
-                      "having learned to drive.")
-    if bbr:
-        detail.append(f"The BBR driver (no training): circuit {score(bbr[0], 'circuit'):.2f}, held-out random tracks "
-                      f"{score(bbr[0], 'random-heldout'):.2f}.")
-    _strip_plot({"circuit-trained\non circuit": own, "circuit-trained\non held-out": unseen,
-                 "random-trained\non held-out": split}, "share of a lap driven", "generalisation", figure)
-    ours = (f"circuit-trained drivers: {_mean_ci(own)} of a lap on `circuit`, {_mean_ci(unseen)} on held-out "
-            f"random tracks")
-    return Measurement(ours, f"{len(own)} drivers (paired)",
-                       f"circuit − held-out: {_fmt(diff)} {_interval(low, high)}", verdict, tuple(detail), figure)
-
-
-# How each published folder was made, and why at that scale (a 2-core laptop, one session).
-SCALE: dict[str, tuple[str, str]] = {
-    "phototaxis-v0": (
-        "robo-arena bench --tasks phototaxis-v0 --methods bbr ga-seed001-trnn ga-seed001-pnn ppo --seeds 10 "
-        "--budget 300000 --executor process --workers 2 --out results/published/phototaxis-v0; the same with "
-        "--methods ga-seed001-trnn-random ga-seed001-trnn-total --seeds 5",
-        "10 seeds as seed 001 ran (5 for the two extra TRNN cells); 300,000 agent-steps, a quarter of the "
-        "task's default (about 50 of seed 001's 200 generations), 2-4 minutes a GA run",
-    ),
-    "rover-route-v0": (
-        "robo-arena bench --tasks rover-route-v0 --methods bbr ga-seed002 --seeds 10 --budget 300000 "
-        "--executor process --workers 2 --out results/published/rover-route-v0",
-        "300,000 agent-steps (2 % of the default 15,000,000: about 2 of seed 002's 100 generations), "
-        "3-4 minutes a GA run",
-    ),
-    "hunt-v0": (
-        "robo-arena bench --tasks hunt-v0 --methods ga-seed004 ga-seed004-light ga-seed004-modular --seeds 3 "
-        "--budget 120000 --executor process --workers 2 --out results/published/hunt-v0; bbr "
-        "coevolution-seed004 ppo likewise",
-        "3 seeds of 120,000 agent-steps (300 training epochs, 3 % of the default 4,000,000; seed 004 ran 4 "
-        "runs of 500 generations): every 20 training epochs the monitor plays 40 evaluation epochs, so a run "
-        "plays three times its budget, 3-5 minutes",
-    ),
-    "evade-v0": (
-        "robo-arena bench --tasks evade-v0 --methods bbr ga-seed004 ppo --seeds 3 --budget 120000 "
-        "--executor process --workers 2 --out results/published/evade-v0",
-        "as hunt-v0",
-    ),
-    "race-cars-per-race-v0": (
-        "robo-arena bench --tasks race-cars-per-race-v0 --methods rankga-seed000-k1 rankga-seed000-k2 "
-        "rankga-seed000-k4 rankga-seed000 rankga-seed000-k16 --seeds 5 --budget 1000000 --executor process "
-        "--workers 2 --out results/published/race-cars-per-race-v0; bbr with --seeds 10",
-        "5 seeds of 1,000,000 agent-steps per k (10 % of the default 10,000,000; seed 000 ran 10 per k; k = 2 "
-        "to 16 run again after the race-distance fitness fix of the changelog, k = 1 is unaffected by it): 1-4 "
-        "minutes a run",
-    ),
-    "race-clean-laps-v0": (
-        "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 ga-seed003-c5 --seeds 5 "
-        "--budget 1000000 --executor process --workers 2 --out results/published/race-clean-laps-v0; ppo "
-        "and bbr with --seeds 10; rankga-seed000 and rankga-seed000-centred with --seeds 5 (added later)",
-        "one clean lap instead of 100, and 1,000,000 agent-steps instead of 20,000,000 (a GA run at that "
-        "budget takes 2-4 minutes, a PPO run 3); 5 seeds for each GA, 10 for PPO and the BBR",
-    ),
-    "race-clean-laps-v0-ppo-batched": (
-        "robo-arena bench --tasks race-clean-laps-v0 --methods ppo-batched --seeds 5 "
-        "--out results/published/race-clean-laps-v0-ppo-batched; seeds 5-9 added with --seeds 10 "
-        "--executor process --workers 2",
-        "the task itself (100 clean laps, the default budget of 20,000,000 agent-steps) for the batched PPO "
-        "layout: 4-13 minutes a solved seed, 19 minutes for the one that spent the budget; 10 seeds, as "
-        "seed 003 ran its RL (no finding rests on it)",
-    ),
-    "race-clean-laps-v0-ga-seed003-budget": (
-        "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 --seeds 5 --executor process "
-        "--workers 2 --out results/published/race-clean-laps-v0-ga-seed003-budget; seeds 5, "
-        "6 and 8 added with --seeds 10, seeds 7 and 9 later with the same command",
-        "one clean lap within the task's default budget of 20,000,000 agent-steps (Must show 3 of issue 6): "
-        "3 to 57 minutes a run, two at a time; 10 seeds, as seed 003 ran (no finding rests on it)",
-    ),
-    "race-clean-laps-v0-target10": (
-        "robo-arena bench --tasks race-clean-laps-v0 --target 10 --methods ppo --seeds 2 --budget 2000000 "
-        "--out results/published/race-clean-laps-v0-target10",
-        "a longer PPO run: 10 clean laps within 2,000,000 agent-steps, 2 seeds (no finding rests on it)",
-    ),
-    "predator-prey-arena-v0": (
-        "python -m baselines.studies.predator_prey_arena --seeds 10 --epochs 20 "
-        "--out results/published/predator-prey-arena-v0",
-        "10 runs of 20 epochs per condition (a second each); fixed behaviours need no training",
-    ),
-    "coevolution-seed004": (
-        "python benchmarks/coevolve_predator_prey.py --seed N --workers 2 "
-        "--out results/published/coevolution-seed004/seedN",
-        "the benchmark's reduced settings (population 10, 12 generations, 2 epochs a pairing; seed 004: 100, "
-        "500, 4), 8 minutes a seed for both depths",
-    ),
-    "generalisation-v0": (
-        "python -m baselines.studies.generalisation --seeds 5 --generations 100 --n-test 20 "
-        "--out results/published/generalisation-v0",
-        "5 seeds per condition of 100 generations of 10 cars (1,000 cars; seed 003's GA needed about 3,000 "
-        "for 100 laps of its track), 1-5 minutes a run",
-    ),
-}
-
-# How our conditions differ from the papers' (physics, budget, target), per finding.
-SEED003_DIFFERS = (
-    "physics: a 1.2 t single-track car with a friction circle, not seed 003's kinematic car (issue 22)",
-    "target: one clean lap, not 100",
-    "budget: 1,000,000 agent-steps a run, where seed 003 ran each method until 100 clean laps",
-)
-HUNT_BUDGET = "budget: 120,000 agent-steps (300 training epochs), not seed 004's 500 generations of 100"
-SEED001_BUDGET = "budget: 300,000 agent-steps, about 50 of seed 001's 200 generations"
-
-FINDINGS: tuple[Finding, ...] = (
-    Finding("seed003-ga-vs-ppo", "seed 003", "GA needs fewer crashed cars than PPO, with a larger spread",
-            "GA 3005 cars (10 runs, 819-6559), PPO 3763 (2934-7054), on their track, 100 clean laps",
-            ("race-clean-laps-v0",),
-            seed003_ga_vs_ppo, differs=SEED003_DIFFERS, evolved_claim=True),
-    Finding("seed003-cars-per-generation", "seed 003", "10 cars a generation beat 5",
-            "GA 3005 cars with 10 cars a generation, 10,851 with 5", ("race-clean-laps-v0",),
-            seed003_cars_per_generation, differs=SEED003_DIFFERS, evolved_claim=True),
-    Finding("seed000-cars-per-race", "seed 000", "finishing collapses as cars per race rise from 1 to 16",
-            "Table 4: with 1, 2, 4 cars per race the best car finished (8, 10, 4 solutions); with 8 and 16 "
-            "none did (1.465 km and 1.612 km left)", ("race-cars-per-race-v0",),
-            seed000_cars_per_race, evolved_claim=True, differs=(
-                "physics: our `oval` has two 159 m-radius turns that need no braking and lets cars ride the wall "
-                "(finishers' damage 7,000-9,000, Table 4's 19-796), not the A-Speedway's four curves",
-                "budget: 1,000,000 agent-steps and a stop at the first finisher, not Table 4's final population "
-                "after 40 generations of 80 genomes",
-            )),
-    Finding("seed004-obstacles-favour-prey", "seed 004", "the obstacle arena favours the prey",
-            "Fig. 12: \"the environment is totally favourable for the prey\"", ("predator-prey-arena-v0",),
-            seed004_obstacles_favour_prey, evolved_claim=True, fixed_data_only=True),
-    Finding("seed004-light-bbr", "seed 004", "ambient-light sensors help the predator (fixed behaviour)",
-            "Fig. 11: \"the predator that used the ambient light sensor gathers more fitness\"",
-            ("predator-prey-arena-v0",),
-            seed004_light_helps_predator_bbr, evolved_claim=True, fixed_data_only=True),
-    Finding("seed004-light-evolved", "seed 004", "ambient-light sensors help the predator (evolved)",
-            "Fig. 11 (setup B vs A): \"the predator that used the ambient light sensor gathers more fitness\"",
-            ("hunt-v0",),
-            seed004_light_helps_predator_ga, evolved_claim=True, differs=(HUNT_BUDGET,)),
-    Finding("seed004-depth", "seed 004", "a depth-10 hall of fame is steadier than depth 1",
-            "after Nolfi & Floreano (1998): fitness against more ancestral opponents \"provides more stable "
-            "behaviors\"", ("coevolution-seed004",),
-            seed004_depth_steadier, evolved_claim=True, differs=(
-                "budget: population 10, 12 generations, 2 epochs a pairing (seed 004: 100, 500, 4)",)),
-    Finding("seed004-modular", "seed 004", "the modular network does worse",
-            "Figs 11 and 13 (setup C vs B, both with light sensors): \"the modular architecture didn't cope well\"",
-            ("hunt-v0",),
-            seed004_modular_worse, evolved_claim=True, differs=(HUNT_BUDGET,)),
-    Finding("seed002-bbr-vs-ga", "seed 002", "BBR completes both routes, the GA is less reliable",
-            "the BBR's \"work objectives were successfully achieved, with the preset endpoint reached within 5 "
-            "minutes\"; the evolved robot, \"after initially failing to overcome an obstacle, ... becomes stuck "
-            "against it\" (Fig. 10)", ("rover-route-v0",), seed002_bbr_vs_ga, evolved_claim=True, differs=(
-                "budget: 300,000 agent-steps, about 2 of seed 002's 100 generations of 80 genomes",)),
-    Finding("seed001-mutation", "seed 001", "controlled (PARTIAL) and uncontrolled (TOTAL) mutation differ little",
-            "Fig. 4 (PNN with total and controlled mutation); §3 also says controlled mutation and/or "
-            "pre-selected signs \"evolved better than others\"", ("phototaxis-v0",),
-            seed001_mutation, evolved_claim=True, differs=(SEED001_BUDGET,)),
-    Finding("seed001-presel", "seed 001", "pre-selected signs (PRESEL) help",
-            "Fig. 3: TRNN_PRESEL_MUTPAR best, TRNN_RND_MUTPAR worst of the controllers studied", ("phototaxis-v0",),
-            seed001_presel, evolved_claim=True, differs=(SEED001_BUDGET,)),
-    Finding("generalisation", "SPEC §1", "a driver that knows only one track does not generalise",
-            "not measurable in the single-track papers", ("generalisation-v0",),
-            generalisation),
-)
+    REGISTRY.load_plugins()
+    sets = []
+    for name, entry in list(_SETS.items()):
+        if isinstance(entry, str):
+            module, _, attribute = entry.partition(":")
+            entry = _SETS[name] = getattr(importlib.import_module(module), attribute)
+        sets.append(entry)
+    return sets

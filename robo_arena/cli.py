@@ -13,7 +13,7 @@ Sub-commands so far:
   the committed grids and studies) it rebuilds each grid's report and the results page
   ``docs/results.md`` (``--page``) with the papers' findings.
 
-Every argument is checked before any compute starts (:mod:`robo_arena.cli_args`: numbers,
+Every argument is checked before any compute starts (:mod:`robo_arena.sim.validation`: numbers,
 output paths and whether they can be written, task and method names, environment arguments).
 A user error (:class:`~robo_arena.errors.UserError`) prints one line ``robo-arena: error: ...``
 and exits with status 2; ``--debug`` shows its full traceback and cause instead. Any other
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robo_arena.cli_args import check_output_dir, check_output_file, number, whole_number
+from robo_arena.sim.validation import check_output_dir, check_output_file, number, whole_number
 from robo_arena.errors import UserError
 
 # environment -> (module, play's default arguments); the BBR of each: robo_arena.envs.heuristics

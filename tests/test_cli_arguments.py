@@ -34,10 +34,10 @@ def test_evolve_refuses_an_output_that_is_a_file_or_cannot_be_written(tmp_path, 
     assert "cannot write in /proc" in capsys.readouterr().err
 
 
-def test_evolve_names_a_bad_k_and_a_lost_checkpoint_in_one_line(tmp_path, capsys):
-    assert evolve.main(["--k", "3", "--out", str(tmp_path / "run"), "--no-progress"]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("evolve: error:") and "k" in err and err.count("\n") == 1
+def test_evolve_names_a_bad_track_and_a_lost_checkpoint_in_one_line(tmp_path, capsys):
+    assert evolve.main(["--track", "nope", "--out", str(tmp_path / "run"), "--no-progress"]) == 2
+    err = capsys.readouterr().err  # race_v0's own check, through the evaluator
+    assert err.startswith("evolve: error: track='nope' is not allowed; allowed: one of ") and err.count("\n") == 1
     run = tmp_path / "lost"
     run.mkdir()
     (run / "run.json").write_text("{}")
@@ -50,7 +50,7 @@ def test_evolve_names_a_bad_k_and_a_lost_checkpoint_in_one_line(tmp_path, capsys
     (["--env", "nope"], "argument --env: invalid choice: 'nope'"),
     (["--env-kwargs", "{"], "--env-kwargs '{' is not JSON"),
     (["--env-kwargs", "[1]"], "--env-kwargs '[1]' is a list; allowed: a JSON dict"),
-    (["--env-kwargs", '{"n_cars": 99}'], "n_cars=99 is out of range"),
+    (["--env-kwargs", '{"n_cars": 99}'], "n_cars=99 is not allowed; allowed: a whole number >= 1 and <= 16"),
     (["--env-kwargs", '{"wheels": 3}'], "wheels"),
     (["--n-envs", "0"], "n_envs=0; must be an integer >= 1"),
     (["--n-envs", "x"], "argument --n-envs: 'x' is not allowed; allowed: a whole number"),
@@ -69,3 +69,23 @@ def test_ppo_train_refuses_every_bad_input_before_training(argv, named, capsys, 
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert named in err and "Traceback" not in err
+
+
+def test_arguments_and_options_are_refused_in_one_style():
+    """robo_arena.sim.validation: an environment's argument and a command-line option say what
+    is allowed in the same words (argparse puts "argument --OPTION: " where the name goes)."""
+    import argparse
+
+    from robo_arena.sim.validation import check_int, check_number, number, whole_number
+
+    cases = [(lambda: check_int("workers", 0, 1, 8), lambda: whole_number(1, 8)("0"), "workers=0"),
+             (lambda: check_number("rate", 0.0, 0.0, None, False), lambda: number(0.0, False)("0.0"), "rate=0.0")]
+    for api, option, named in cases:
+        with pytest.raises(ValueError) as refused:
+            api()
+        with pytest.raises(argparse.ArgumentTypeError) as parsed:
+            option()
+        assert str(refused.value) == named.split("=")[0] + "=" + str(parsed.value)
+        assert str(refused.value).startswith(f"{named} is not allowed; allowed: a ")
+    with pytest.raises(TypeError, match=r"workers=2.5 \(float\) is not allowed; allowed: a whole number >= 1"):
+        check_int("workers", 2.5, 1)

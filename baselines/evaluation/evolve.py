@@ -41,7 +41,7 @@ from baselines.evaluation.executors import KINDS, make_executor
 from baselines.evaluation.race import RaceEvaluator
 from baselines.evaluation.runner import CURVE_FIELDS, RunResult, run_evolution
 from baselines.evolution import GA, RankGA, RankGAConfig
-from robo_arena.cli_args import check_output_dir, number, whole_number
+from robo_arena.sim.validation import check_output_dir, number, whole_number
 from robo_arena.errors import UserError
 
 ALGOS = {
@@ -56,7 +56,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", choices=sorted(ALGOS), default="rankga", help="algorithm and controller preset")
     p.add_argument("--track", default="circuit", help="race_v0 track: circuit or oval")
-    p.add_argument("--k", type=whole_number(1, 16), default=8, help="cars per race (1, 2, 4, 8, 16)")
+    p.add_argument("--k", type=whole_number(1, 16), default=8, help="cars per race (seed 000 raced 1, 2, 4, 8, 16)")
     p.add_argument("--generations", type=whole_number(0), default=40, help="generations to run (RankGA: while-loop passes)")
     p.add_argument("--pop", type=whole_number(2), default=None, help="population size (default: rankga 80, ga-seed003 10)")
     p.add_argument("--seed", type=whole_number(0, 2**32 - 1), default=0, help="run seed (algorithm generator and race seeds)")

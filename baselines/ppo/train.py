@@ -35,7 +35,7 @@ from baselines.ppo.config import PPOConfig, default_config, field_docs
 from baselines.ppo.masked import MaskedPPO, MaskedRolloutBuffer, live_mask
 from baselines.ppo.race_vec_env import RaceVecEnv
 from baselines.ppo.vec_env import ParallelEnvVecEnv
-from robo_arena.cli_args import check_output_file, integer, number
+from robo_arena.sim.validation import check_output_file, integer, number
 from robo_arena.errors import UserError
 
 CONFIG_KEY = "robo_arena_ppo"  # the zip's data entry holding {"env_name", "config"} as plain JSON

@@ -1,15 +1,37 @@
-"""Argument and action validation shared by every environment.
+"""Every check of user input, with one message style: environment arguments, actions, seeds,
+reset options, and the command lines' options and output paths.
 
-Errors are real exceptions (never ``assert``) whose message names the argument or agent,
-the value that was given and what is allowed, as SPEC section 8 asks.
+A refusal names the argument (or agent, or option), the value given and what is allowed, as
+SPEC section 8 asks: ``NAME=VALUE is not allowed; allowed: WHAT``. Errors are real exceptions,
+never ``assert``: TypeError for a value of the wrong type, ValueError for a value of the right
+type that is not allowed (a command line wraps an environment's ValueError in a
+:class:`~robo_arena.errors.UserError` that says which of its options it came from); actions,
+seeds and output paths raise UserError directly.
+
+* Values: :func:`check_int`, :func:`check_number`, :func:`check_choice`,
+  :func:`config_from_kwargs` (a frozen config dataclass from keyword arguments), :func:`check_seed`.
+* Actions and reset options: :func:`check_actions`, :func:`check_action_batch`,
+  :func:`check_action_rows`, :func:`check_reset_options`, :func:`parse_start_option`.
+* Command lines (``robo-arena``, ``python -m baselines.evaluation.evolve``, ``python -m
+  baselines.ppo.train``): the argparse ``type=`` functions :func:`whole_number`, :func:`integer`
+  and :func:`number` (argparse turns their :class:`argparse.ArgumentTypeError` into ``PROG: error:
+  argument --OPTION: VALUE is not allowed; allowed: WHAT`` and exit 2), with the same wording of
+  what is allowed as :func:`check_int` and :func:`check_number`; and the output checks
+  :func:`check_output_dir`, :func:`check_output_file` (the path can be written, tested by writing a
+  scratch file there: permission bits alone do not say, e.g. for root or on a read-only mount).
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import difflib
+import importlib.util
 import math
+import os
+import tempfile
 from collections.abc import Iterable, Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,16 +57,38 @@ def config_from_kwargs(config_class: type, kwargs: Mapping[str, Any], owner: str
     return config_class(**kwargs)
 
 
+# ------------------------------------------------------------------------------- values
+def whole_numbers(low: int | None = None, high: int | None = None) -> str:
+    """What :func:`check_int` and :func:`whole_number` allow, in words: "a whole number >= 1 and <= 16"."""
+    bounds = [f">= {low}"] * (low is not None) + [f"<= {high}"] * (high is not None)
+    return " ".join(["a whole number", " and ".join(bounds)]).strip()
+
+
+def finite_numbers(low: float | None = None, high: float | None = None, low_inclusive: bool = True) -> str:
+    """What :func:`check_number` and :func:`number` allow, in words: "a finite number > 0 and <= 1"."""
+    bounds = [f"{'>=' if low_inclusive else '>'} {low}"] * (low is not None) + [f"<= {high}"] * (high is not None)
+    return " ".join(["a finite number", " and ".join(bounds)]).strip()
+
+
+def _refuse(name: str, value: Any, allowed: str, error: type = ValueError):
+    kind = f" ({type(value).__name__})" if error is TypeError else ""
+    return error(f"{name}={value!r}{kind} is not allowed; allowed: {allowed}")
+
+
 def check_choice(name: str, value: Any, allowed: Iterable[Any]) -> None:
+    """ValueError unless ``value`` is one of the strings ``allowed``."""
     allowed = tuple(allowed)
     if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name}={value!r} is not allowed; choose one of {', '.join(map(repr, allowed))}")
+        raise _refuse(name, value, f"one of {', '.join(map(repr, allowed))}")
 
 
 def check_int(name: str, value: Any, low: int | None = None, high: int | None = None) -> None:
+    """TypeError unless ``value`` is an int (Python or numpy, not a bool); ValueError unless it
+    lies in [low, high] (None: unbounded)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an int, got {value!r} ({type(value).__name__})")
-    _check_bounds(name, value, low, high)
+        raise _refuse(name, value, whole_numbers(low, high), TypeError)
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise _refuse(name, value, whole_numbers(low, high))
 
 
 def check_number(
@@ -54,20 +98,14 @@ def check_number(
     high: float | None = None,
     low_inclusive: bool = True,
 ) -> None:
+    """TypeError unless ``value`` is a real number (not a bool); ValueError unless it is finite,
+    >= ``low`` (> with ``low_inclusive=False``) and <= ``high`` (None: unbounded)."""
+    allowed = finite_numbers(low, high, low_inclusive)
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a number, got {value!r} ({type(value).__name__})")
-    if not math.isfinite(value):
-        raise ValueError(f"{name}={value!r} must be finite")
-    if low is not None and not low_inclusive and value <= low:
-        raise ValueError(f"{name}={value!r} must be > {low}")
-    _check_bounds(name, value, low if low_inclusive else None, high)
-
-
-def _check_bounds(name: str, value: Any, low: float | None, high: float | None) -> None:
-    if (low is not None and value < low) or (high is not None and value > high):
-        lo = "-inf" if low is None else low
-        hi = "inf" if high is None else high
-        raise ValueError(f"{name}={value!r} is out of range; allowed: {lo} to {hi}")
+        raise _refuse(name, value, allowed, TypeError)
+    below = low is not None and (value < low if low_inclusive else value <= low)
+    if not math.isfinite(value) or below or (high is not None and value > high):
+        raise _refuse(name, value, allowed)
 
 
 def check_seed(seed: Any, owner: str) -> int | None:
@@ -241,3 +279,88 @@ def _clip_action(agent: str, action: Any, space: spaces.Space) -> np.ndarray:
     if not np.isfinite(array).all():
         raise UserError(f"action for agent {agent!r} contains NaN or infinity: {array.tolist()}")
     return clip_to_space(array, space)
+
+
+# ------------------------------------------------------------------------ command lines
+def whole_number(low: int, high: int | None = None):
+    """argparse ``type=``: an int in [low, high]."""
+    allowed = whole_numbers(low, high)
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: {allowed}") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{value} is not allowed; allowed: {allowed}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse
+
+
+def integer(text: str) -> int:
+    """argparse ``type=``: any whole number (the option's own check gives its range)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: {whole_numbers()}") from None
+
+
+def number(low: float | None = None, low_inclusive: bool = True, high: float | None = None):
+    """argparse ``type=``: a finite float, > or >= ``low``, <= ``high``."""
+    allowed = finite_numbers(low, high, low_inclusive)
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: {allowed}") from None
+        below = low is not None and (value < low if low_inclusive else value <= low)
+        if not math.isfinite(value) or below or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{text} is not allowed; allowed: {allowed}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def _writable_folder(folder: Path, option: str, what: str) -> None:
+    """UserError unless a file can be created in ``folder`` or, when it does not exist yet, in
+    its nearest existing parent (which must be a directory)."""
+    probe = folder
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UserError(f"{option} {what}: {probe} is a file, not a directory")
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as error:
+        raise UserError(f"{option} {what}: cannot write in {probe} ({error.strerror or error})") from None
+
+
+def check_output_dir(path, option: str = "--out") -> Path:
+    """``path`` as a Path, if it is (or can be made) a directory that can be written."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{option} {path}: is a file; allowed: a directory (existing or new) that can be written")
+    _writable_folder(path, option, str(path))
+    return path
+
+
+def check_output_file(path, option: str, suffixes: tuple[str, ...]) -> Path:
+    """``path`` as a Path, if its extension is one of ``suffixes`` (lower case, with the dot) and
+    its folder can be written; an ``.mp4`` also needs imageio's ffmpeg plugin (imageio-ffmpeg)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in suffixes:
+        raise UserError(f"{option} {path}: the extension {path.suffix or '(none)'!r} is not supported; "
+                        f"allowed: {', '.join(suffixes)}")
+    if path.is_dir():
+        raise UserError(f"{option} {path}: is a directory; allowed: a file ending in {', '.join(suffixes)}")
+    if suffix == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
+        raise UserError(f"{option} {path}: writing .mp4 needs imageio's ffmpeg plugin "
+                        "(pip install imageio-ffmpeg); or write a .gif")
+    _writable_folder(path.parent if str(path.parent) else Path(os.curdir), option, str(path))
+    return path

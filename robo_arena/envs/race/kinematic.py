@@ -30,7 +30,7 @@ import numpy as np
 from robo_arena.envs.race.sensors import LASER_PRESETS
 from robo_arena.envs.race.track_sensing import CULL_RANGE
 from robo_arena.errors import UserError
-from robo_arena.sim.validation import check_choice, check_number
+from robo_arena.sim.validation import check_choice, check_number, finite_numbers
 
 DYNAMICS = ("single_track", "kinematic")
 
@@ -73,7 +73,7 @@ def check_seed003_options(config) -> None:
 def _check_positive(name: str, value, high: float, unit: str) -> None:
     check_number(name, value)  # a finite number
     if not 0.0 < value <= high:
-        raise UserError(f"{name}={value!r} is out of range; allowed: > 0 and <= {high} ({unit})")
+        raise UserError(f"{name}={value!r} is not allowed; allowed: {finite_numbers(0.0, high, False)} ({unit})")
 
 
 class KinematicCars:

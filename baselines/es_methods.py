@@ -149,7 +149,7 @@ class ESHuntMethod(hm.HuntGAMethod):
                     policy = TeamPolicy(hm.GenomeRobot(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
                 else:
                     policy = TeamPolicy(PredatorBBR(config.rod_fov, config.light_sensors), hm.GenomeRobot(network, genome))
-                scores = hm._play_pairing(env, policy, rng, epoch, self.epochs)
+                scores = hm.play_pairing(env, policy, rng, epoch, self.epochs)
                 epoch += self.epochs
                 fitness[i] = scores[0 if role == "predator" else 1]
             algorithm.tell(fitness)
@@ -188,7 +188,7 @@ class ESMethod:
             return ESEpisodeMethod(self.name, ga, algorithm)
         if isinstance(ga, hm.HuntGAMethod):
             return ESHuntMethod(self.name, ga, algorithm)
-        return hm.NeuroEvolutionMethod(self.name, ga.setup, algorithm, ga._adapter, ga._criteria)
+        return hm.NeuroEvolutionMethod(self.name, ga.setup, algorithm, ga.adapter, ga.criteria)
 
     def train(self, task, monitor, seed: int):
         self.method_for(task).train(task, monitor, seed)

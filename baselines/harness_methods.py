@@ -100,16 +100,16 @@ class NeuroEvolutionMethod:
     def __init__(self, name: str, setup: _Setup, make_algorithm, adapter, criteria: bool):
         self.name = name
         self.setup = setup
-        self._make_algorithm = make_algorithm
-        self._adapter = adapter
-        self._criteria = criteria
+        self.make_algorithm = make_algorithm
+        self.adapter = adapter
+        self.criteria = criteria
 
     def train(self, task, monitor, seed: int):
         setup = self.setup
         n_inputs = 60 if setup.sensors == "torcs" else 8
         network = FeedForward(n_inputs, setup.hidden, setup.n_outputs)
         rng = np.random.default_rng(seed)
-        algorithm = self._make_algorithm(network.n_params, rng)
+        algorithm = self.make_algorithm(network.n_params, rng)
         env = monitor.make_env(
             n_cars=setup.cars_per_race, sensors=setup.sensors, action_type=setup.action_type, gearbox=setup.gearbox
         )
@@ -119,13 +119,13 @@ class NeuroEvolutionMethod:
             time = np.zeros(len(genomes))
             for start in range(0, len(genomes), setup.cars_per_race):
                 group = genomes[start : start + setup.cars_per_race]
-                d, t = self._race(env, network, group, int(rng.integers(2**31)))
-                race_length = env.unwrapped.config.max_laps * env.unwrapped.sim.track.length
+                d, t = self.race(env, network, group, int(rng.integers(2**31)))
+                race_length = env.unwrapped.race_length
                 distance[start : start + len(group)] = np.minimum(d, race_length)
                 time[start : start + len(group)] = t
-            algorithm.tell(np.column_stack([distance, -time]) if self._criteria else distance)
+            algorithm.tell(np.column_stack([distance, -time]) if self.criteria else distance)
 
-    def _race(self, env, network, group: np.ndarray, seed: int):
+    def race(self, env, network, group: np.ndarray, seed: int):
         """Race ``group`` (one genome per car; unused cars of the last race stand still)."""
         k = env.unwrapped.config.n_cars
         params = network.from_genomes(np.concatenate([group, np.zeros((k - len(group), group.shape[1]))]))
@@ -138,7 +138,7 @@ class NeuroEvolutionMethod:
             obs = race_inputs(np.stack([observations[agent] for agent in agents]), self.setup.sensors,
                               self.setup.inputs)[:, None, :]
             outputs, _ = network.act(params, obs, None)
-            actions = self._adapter(outputs[:, 0, :])
+            actions = self.adapter(outputs[:, 0, :])
             if len(group) < k:
                 actions[len(group) :] = 0  # padding cars: no throttle
             live = set(env.agents)
@@ -222,7 +222,7 @@ class GenomeRobot:
 
 
 
-def _play_pairing(env, policy, rng, first_epoch: int, epochs: int) -> tuple[float, float]:
+def play_pairing(env, policy, rng, first_epoch: int, epochs: int) -> tuple[float, float]:
     """Mean Eq. 4 fitness (predator, prey) of ``epochs`` monitored epochs with switched starts."""
     predator, prey = [], []
     for epoch in range(first_epoch, first_epoch + epochs):
@@ -280,12 +280,12 @@ class HuntGAMethod:
             genomes = algorithm.ask()
             fitness = np.zeros(len(genomes))
             for i, genome in enumerate(genomes):
-                scores = _play_pairing(env, pairing(genome), rng, epoch, self.epochs)
+                scores = play_pairing(env, pairing(genome), rng, epoch, self.epochs)
                 epoch += self.epochs
                 fitness[i] = scores[side]
             algorithm.tell(fitness)
             offered["genome"] = rescored_elite(
-                genomes, fitness, lambda g: _play_pairing(env, pairing(g), rescore_rng, 0, RESCORE_EPISODES)[side])
+                genomes, fitness, lambda g: play_pairing(env, pairing(g), rescore_rng, 0, RESCORE_EPISODES)[side])
 
 
 def ga_seed004() -> HuntGAMethod:
@@ -343,7 +343,7 @@ class CoevolutionMethod:
             results = []
             for genome_predator, genome_prey in coevolution.ask():
                 policy = TeamPolicy(GenomeRobot(network, genome_predator), GenomeRobot(network, genome_prey))
-                results.append(_play_pairing(env, policy, rng, epoch, self.epochs))
+                results.append(play_pairing(env, policy, rng, epoch, self.epochs))
                 epoch += self.epochs
             coevolution.tell(results)
 

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import importlib
 
-from robo_arena.bench.findings import register_findings
-from robo_arena.bench.registry import register_method
+from robo_arena.bench.registry import register_findings, register_method
 
 RACE = ("robo_arena.race_v0",)
 PREDATOR_PREY = ("robo_arena.predator_prey_v0",)

@@ -13,7 +13,7 @@ race lasts ``--steps`` steps unless cars hit a wall.
 * ``batched``: ``evaluate(batched=True)``: the 10 races stepped side by side, one controller
   call and one rangefinder call per step for all 80 cars (physics still per race).
 * ``shared``: ``RaceEvaluator(shared_space=True)``: the same with the 10 races in one
-  ``RaceSimulation(n_races=10)``, so the physics too is one call a step for all 80 cars.
+  ``race_v0.batch_env(n_races=10)``, so the physics too is one call a step for all 80 cars.
 
 Prints genomes/s and agent-steps/s (medians of ``--repeats``) and checks that the three paths
 return identical results (``shared`` is identical while every race of a step needs the same

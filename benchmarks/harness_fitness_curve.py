@@ -73,8 +73,8 @@ def run(method: str, task: str, seed: int, budget: int | None, target: float | N
         if not isinstance(learner, NeuroEvolutionMethod):
             raise SystemExit(f"{name} is not a race neuro-evolution method of baselines.harness_methods "
                              "(NeuroEvolutionMethod)")
-        make_algorithm = learner._make_algorithm
-        learner._make_algorithm = lambda n, rng: _Recorder(make_algorithm(n, rng), rows, monitors)
+        make_algorithm = learner.make_algorithm
+        learner.make_algorithm = lambda n, rng: _Recorder(make_algorithm(n, rng), rows, monitors)
         return learner
 
     grid.make_method, grid.LearningCostMonitor = recorded_method, RecordedMonitor
@@ -136,7 +136,7 @@ def main() -> None:
         writer.writerows(rows)
     task = grid.RunSpec(args.task, args.method, args.seed, target=args.target).make_task()
     lap = None
-    if task.env_module.endswith("race_v0"):
+    if task.env_name == "race_v0":
         from robo_arena.envs.race.tracks import make_track
 
         lap = make_track(task.env_kwargs["track"]).length

@@ -14,7 +14,7 @@ rounds. Figures, in agent-steps per second (environment time only):
 * predator_prey_v0 1v1 and 4v4, rover_v0 and phototaxis_v0 (1 robot), BBR actions replayed;
 * MPE ``simple_tag_v4`` (mpe2; 4 agents, random actions, 25-cycle episodes), the peer of all
   the above;
-* the batched race (``RaceSimulation(n_races=128)`` of 8 colliding cars, torcs sensors, every
+* the batched race (``race_v0.batch_env(n_races=128)`` of 8 colliding cars, torcs sensors, every
   car observed each step; and with ghost cars) against VMAS ``navigation`` (CPU, 128
   environments of 8 agents, random actions);
 * a scaling table: the batched race's microseconds per car-step from 1 to 128 races of 8
@@ -46,8 +46,6 @@ from timing import race_bbr_drive, random_pool, recorded_pool, time_actions  # n
 
 from baselines.bbr.race import RaceBBR  # noqa: E402
 from robo_arena import phototaxis_v0, predator_prey_v0, race_v0, rover_v0  # noqa: E402
-from robo_arena.envs.race.config import RaceConfig  # noqa: E402
-from robo_arena.envs.race.simulation import RaceSimulation  # noqa: E402
 from robo_arena.sim import compiled  # noqa: E402
 
 JSON_PATH = ROOT / "results" / "benchmarks" / "suite.json"
@@ -129,10 +127,10 @@ def _bbr_controls(n_cars: int, steps: int, collisions: bool) -> np.ndarray:
 
 
 def _batched_race(n_races: int, n_cars: int, steps: int, collisions: bool = True):
-    """Agent-steps/s of ``RaceSimulation(n_races)`` (torcs sensors): every race replays the BBR
+    """Agent-steps/s of ``race_v0.batch_env(n_races)`` (torcs sensors): every race replays the BBR
     driver's controls of one race (so all races drive, as a batch under one policy does), and
     every car is stepped and observed each step; live cars are counted."""
-    sim = RaceSimulation(RaceConfig(n_cars=n_cars, car_collisions=collisions), n_races=n_races)
+    sim = race_v0.batch_env(n_races, n_cars=n_cars, car_collisions=collisions)
     controls = np.tile(_bbr_controls(n_cars, steps, collisions), (1, n_races, 1))
 
     def run():
@@ -286,7 +284,7 @@ def _markdown(result: dict) -> str:
         "",
         "## Scaling of the batched race",
         "",
-        "`RaceSimulation(n_races=R)` of k colliding cars a race, torcs sensors, every car stepped and",
+        "`race_v0.batch_env(n_races=R)` of k colliding cars a race, torcs sensors, every car stepped and",
         "observed each step. The opponent sensor pairs the cars of each race (R x k x k), so the cost",
         "per car stays flat as races are added.",
         "",

@@ -2,6 +2,7 @@
 
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from robo_arena.envs.race.batch import RaceBatch
 from robo_arena.envs.race.env import RaceEnv
 
 raw_env = RaceEnv
@@ -17,4 +18,11 @@ def env(**kwargs):
     return parallel_to_aec(RaceEnv(**kwargs))
 
 
-__all__ = ["env", "parallel_env", "raw_env"]
+def batch_env(n_races: int = 1, **kwargs) -> RaceBatch:
+    """``n_races`` races of ``race_v0(**kwargs)`` side by side, driven with numpy arrays (see
+    :class:`~robo_arena.envs.race.batch.RaceBatch`). The arguments are checked as race_v0's;
+    ``n_races`` is an int >= 1, and more than one race needs a fixed track (not "random")."""
+    return RaceBatch(RaceEnv(**kwargs), n_races)
+
+
+__all__ = ["batch_env", "env", "parallel_env", "raw_env"]

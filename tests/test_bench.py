@@ -288,6 +288,6 @@ def test_harness_race_scores_race_distance_not_grid_slot():
     genome = np.zeros(network.n_params)
     genome[-2:] = [-5.0, 0.0]  # output biases: steer sigmoid(-5) <= 0.2 none, throttle 0.5 accelerate
     env = race_v0.parallel_env(n_cars=6, sensors="lasers7", action_type="discrete", car_collisions=False)
-    distance, _ = method._race(env, network, np.tile(genome, (6, 1)), seed=0)
+    distance, _ = method.race(env, network, np.tile(genome, (6, 1)), seed=0)
     left_column = distance[[0, 2, 4]]
     assert left_column.min() > 80.0 and np.ptp(left_column) < 2.0, distance

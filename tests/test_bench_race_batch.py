@@ -9,10 +9,10 @@ import pytest
 
 from baselines.ppo.race_vec_env import RaceVecEnv
 from baselines.ppo.vec_env import ParallelEnvVecEnv
+from robo_arena import race_v0
 from robo_arena.bench.grid import RunSpec, run_one
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
 from robo_arena.bench.tasks import get_task
-from robo_arena.envs.race.simulation import RaceSimulation
 
 CHOICES = dict(n_cars=8, sensors="lasers7", action_type="discrete", reward="progress")
 FIGURES = ("cost", "env_steps", "agent_steps", "episodes", "best_progress", "stop_reason")
@@ -89,7 +89,8 @@ def test_racing_the_simulation_behind_the_monitor_is_a_bypass():
     with pytest.raises(TrainingStopped, match="bypassed"):
         batch.step(np.zeros((batch.n, 4)))
     other = LearningCostMonitor(short_race_task(), budget=10**6)
-    mine = RaceSimulation(other.make_race_batch(1, **CHOICES).env.config)  # a simulation of its own
+    other.make_race_batch(1, **CHOICES)
+    mine = race_v0.batch_env(1, **{**short_race_task().env_kwargs, **CHOICES})  # a batch of its own
     mine.reset(np.random.default_rng(0))
     assert other.summary()["bypassed"]
 
@@ -110,3 +111,17 @@ def test_ppo_batched_trains_through_the_monitor():
     assert result["cost"] > 0  # an untrained policy crashes, and every crash is charged
     again = run_one(RunSpec("race-clean-laps-v0", "ppo-batched", 0, budget=30_000, target=1))
     assert (again["cost"], again["env_steps"], again["curve"]) == (result["cost"], result["env_steps"], result["curve"])
+
+
+def test_tasks_dispatch_on_what_the_environment_declares():
+    """Task.env_name is the environment's own metadata name; Task.batched says its module has a
+    batch_env, and make_batch checks a method's choices as make_env does."""
+    race, hunt = get_task("race-clean-laps-v0"), get_task("hunt-v0")
+    assert (race.env_name, hunt.env_name) == ("race_v0", "predator_prey_v0")
+    assert race.batched and not hunt.batched
+    batch = race.make_batch(3, **CHOICES)
+    assert batch.n == 3 * 8 and batch.env.config == race.make_env(**CHOICES).unwrapped.config
+    with pytest.raises(ValueError, match="not tunable"):
+        race.make_batch(2, track="oval")
+    with pytest.raises(ValueError, match="has no batch_env"):
+        hunt.make_batch(2)

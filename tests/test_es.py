@@ -177,12 +177,12 @@ def test_es_methods_use_the_task_ga_controllers():
 
     method = make_method("cmaes")
     race = method.method_for(TASKS["race-clean-laps-v0"])
-    assert race.setup == hm.ga_seed003().setup and race._adapter is hm.race_discrete_actions
-    algorithm = race._make_algorithm(4866, np.random.default_rng(0))
+    assert race.setup == hm.ga_seed003().setup and race.adapter is hm.race_discrete_actions
+    algorithm = race.make_algorithm(4866, np.random.default_rng(0))
     assert isinstance(algorithm, CMAES) and algorithm.diagonal and algorithm.pop_size % 10 == 0
     torcs = method.method_for(TASKS["race-cars-per-race-v0"])
-    assert torcs.setup == hm.rankga_seed000().setup and torcs._criteria
-    assert not torcs._make_algorithm(665, np.random.default_rng(0)).diagonal
+    assert torcs.setup == hm.rankga_seed000().setup and torcs.criteria
+    assert not torcs.make_algorithm(665, np.random.default_rng(0)).diagonal
     hunt = make_method("openai-es").method_for(TASKS["evade-v0"])
     assert isinstance(hunt, ESHuntMethod) and hunt.network == "recurrent" and hunt.epochs == 2
     photo = make_method("openai-es").method_for(TASKS["phototaxis-v0"])

@@ -157,8 +157,11 @@ def test_shared_space_stops_a_stalled_race_where_it_is():
 def test_bad_input():
     with pytest.raises(ValueError, match="shared_space"):
         RaceEvaluator(shared_space="yes")
-    with pytest.raises(ValueError, match="k=3"):
-        RaceEvaluator(k=3)
+    with pytest.raises(ValueError, match="k=17 is not allowed; allowed: a whole number >= 1 and <= 16"):  # as n_cars
+        RaceEvaluator(k=17)
+    with pytest.raises(TypeError, match=r"k=2.0 \(float\) is not allowed"):
+        RaceEvaluator(k=2.0)
+    assert RaceEvaluator(k=3).races(3).n == 3  # any race_v0 car count, not only seed 000's five
     with pytest.raises(ValueError, match="actions"):
         RaceEvaluator(actions="joystick")
     ev = tiny()
@@ -329,10 +332,9 @@ def test_centred_inputs_respond_to_what_the_car_sees():
     # Along a lap driven by the BBR driver, a random seed-000 network's outputs follow what
     # the car sees with centred inputs; on race_v0's own normalisation they hardly move.
     from baselines.bbr.race import RaceBBR
-    from robo_arena.envs.race.config import RaceConfig
-    from robo_arena.envs.race.simulation import RaceSimulation
+    from robo_arena import race_v0
 
-    sim = RaceSimulation(RaceConfig(n_cars=1, action_type="continuous", gearbox="automatic", max_steps=400))
+    sim = race_v0.batch_env(n_cars=1, action_type="continuous", gearbox="automatic", max_steps=400)
     sim.reset(np.random.default_rng(0))
     driver, seen = RaceBBR("torcs", "continuous"), []
     for _ in range(400):

@@ -19,8 +19,8 @@ def test_seed003_five_cars_a_generation_races_five_cars():
     five, ten = make_method("ga-seed003-c5"), make_method("ga-seed003")
     assert (five.setup.cars_per_race, ten.setup.cars_per_race) == (5, 10)
     rng = np.random.default_rng(0)
-    assert five._make_algorithm(30, rng).ask().shape == (5, 30)
-    assert ten._make_algorithm(30, rng).ask().shape == (10, 30)
+    assert five.make_algorithm(30, rng).ask().shape == (5, 30)
+    assert ten.make_algorithm(30, rng).ask().shape == (10, 30)
     result = run_one(RunSpec("race-clean-laps-v0", "ga-seed003-c5", 0, budget=3000, target=1))
     assert result["stop_reason"] == "budget" and result["cost"] > 0  # its crashes are charged
 

@@ -64,7 +64,7 @@ def test_the_hunt_ga_offers_the_current_elite(monkeypatch):
         robot = policy.teams[0][0]  # hunt-v0: the predator is the genome
         return fitness(robot.genome), 0.0
 
-    monkeypatch.setattr(harness_methods, "_play_pairing", scripted_pairing)
+    monkeypatch.setattr(harness_methods, "play_pairing", scripted_pairing)
     offered, second = run_two_generations(monkeypatch, "hunt-v0", "ga-seed004", fitness)
     assert not np.array_equal(offered, fitness.lucky)
     np.testing.assert_array_equal(offered, max(second, key=fitness))

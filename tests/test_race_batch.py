@@ -1,4 +1,4 @@
-"""Races side by side in one simulation (RaceSimulation(n_races=R)) and the PPO VecEnv on it."""
+"""Races side by side in one simulation (race_v0.batch_env, RaceSimulation(n_races=R)) and the PPO VecEnv on it."""
 
 from __future__ import annotations
 
@@ -85,6 +85,39 @@ def test_batched_simulation_arguments_are_checked():
         RaceSimulation(RaceConfig(track="random"), n_races=2)
     # one collision category per race of a space: any number of colliding races fits
     RaceSimulation(RaceConfig(n_cars=2, car_collisions=True), n_races=31).reset(np.random.default_rng(0))
+
+
+def test_batch_env_is_race_v0_side_by_side():
+    """race_v0.batch_env, the public batch API: one race of it is race_v0 itself (observations,
+    rewards, infos, race_length), three are checked as race_v0's arguments are."""
+    kwargs = dict(n_cars=3, track="circuit", max_laps=2, max_steps=200)
+    env, batch = race_v0.parallel_env(**kwargs), race_v0.batch_env(1, **kwargs)
+    observations, infos = env.reset(seed=3)
+    batch.reset(np.random.default_rng(3))  # the generator race_v0's reset(seed=3) draws from
+    assert np.array_equal(batch.observe(), np.stack([observations[a] for a in env.possible_agents]))
+    assert batch.infos(range(3)) == [infos[a] for a in env.possible_agents]
+    assert batch.race_length == env.race_length == 2 * env.sim.track.length == batch.env.race_length
+    rng = np.random.default_rng(0)
+    steps = 0
+    while env.agents:
+        controls = _controls(rng, 3)
+        live = list(env.agents)
+        steps += 1
+        observations, rewards, _, _, infos = env.step({a: controls[env.agent_index[a], :3] for a in live})
+        events = batch.step(controls)
+        rows = [env.agent_index[a] for a in live]
+        assert np.array_equal(batch.observe(np.array(rows)), np.stack([observations[a] for a in live]))
+        assert np.array_equal(events.reward[rows], [rewards[a] for a in live])
+        assert batch.infos(rows) == [infos[a] for a in live]
+    assert batch.crashed.any() and not batch.alive.any() and batch.steps == steps > 10  # every car crashed
+    with pytest.raises(ValueError, match="n_cars=17 is not allowed"):
+        race_v0.batch_env(2, n_cars=17)
+    with pytest.raises(ValueError, match="one fixed track"):
+        race_v0.batch_env(2, track="random")
+    with pytest.raises(ValueError, match="render_mode must be None"):
+        race_v0.batch_env(2, render_mode="rgb_array")
+    with pytest.raises(ValueError, match="reset first"):
+        race_v0.parallel_env(track="random").race_length
 
 
 def test_vec_env_with_one_race_matches_the_parallel_env_adapter():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from baselines.findings import PAPER_FINDINGS
-from robo_arena.bench import findings
+from robo_arena.bench import registry
 from robo_arena.bench.findings import (
     HELD,
     INCONCLUSIVE,
@@ -24,10 +24,9 @@ from robo_arena.bench.findings import (
     equivalence_verdict,
     mean_difference,
     p_value_verdict,
-    register_findings,
-    registered_findings,
 )
 from robo_arena.bench.grid import append_result
+from robo_arena.bench.registry import register_findings, registered_findings
 from robo_arena.bench.results_page import headline_table, readme_headline, render_results_page
 from robo_arena.cli import main
 
@@ -101,7 +100,7 @@ def test_the_page_shows_the_registered_findings_and_the_harness_names_none(tmp_p
 
     mine = FindingSet((Finding("my-claim", "seed 009", "my claim", "the paper's figure", ("my-grid",), measure),),
                       {"my-grid": ("my command", "my scale")}, source="my_package/findings.py")
-    monkeypatch.setitem(findings._SETS, "my_package", mine)
+    monkeypatch.setitem(registry._FINDING_SETS, "my_package", mine)
     (tmp_path / "published" / "my-grid").mkdir(parents=True)
     page = render_results_page(tmp_path, tmp_path / "page" / "results.md")
     assert "edit baselines/findings.py or my_package/findings.py or add results" in page

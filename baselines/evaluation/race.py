@@ -10,9 +10,9 @@ in groups of ``k`` in the order given (pass them best-ranked first, as every ask
 Fitness (maximised):
 
 * ``fitness`` (N,): the car's race distance (metres along the centreline from the start
-  line, :meth:`~robo_arena.envs.race.simulation.RaceSimulation.race_distance`), capped at the
-  race length (``max_laps`` laps); the scalar the GA presets and the learning curve use. Not
-  the distance each car covered: on a grid start a car in the last row covers up to 28 m more
+  line, :meth:`~robo_arena.envs.race.batch.RaceBatch.race_distance`), capped at the race
+  length (``max_laps`` laps, :attr:`~robo_arena.envs.race.batch.RaceBatch.race_length`); the
+  scalar the GA presets and the learning curve use. Not the distance each car covered: on a grid start a car in the last row covers up to 28 m more
   than the pole car before reaching the same spot, so that figure ranks grid slots, not
   drivers (a genome's fitness changed by that much when it moved up the grid).
 * ``criteria`` (N, 2): seed 000's lexicographic ranking, (-distance left, -time), for
@@ -20,15 +20,15 @@ Fitness (maximised):
   finishing time for a car that completed ``max_laps`` laps, else the race's full duration
   (``max_steps`` / control_hz), so the second criterion only separates cars that finished.
 
-A race is the :class:`~robo_arena.envs.race.simulation.RaceSimulation` stepped directly (no
-PettingZoo dicts). :func:`race_group` is the single-race path a harness can wrap;
+A race is a :class:`~robo_arena.envs.race.batch.RaceBatch` (``race_v0.batch_env``) stepped
+directly (no PettingZoo dicts). :func:`race_group` is the single-race path a harness can wrap;
 :meth:`RaceEvaluator.evaluate` with ``batched=True`` (default) steps every race of a call
 side by side and runs the controller once per step for all cars of all races. Both give
 bit-identical results: each race's generator comes only from ``(seed, group index)`` and each
 genome's network output depends only on its own row.
 
 ``RaceEvaluator(shared_space=True)`` (opt-in) also puts the physics of those races into one
-``RaceSimulation(n_races=...)`` (the races of k cars; a smaller last race runs on its own):
+``race_v0.batch_env(n_races=...)`` (the races of k cars; a smaller last race runs on its own):
 about 3x the genomes per second of the race-by-race path at k = 8
 (``benchmarks/evolution_speed.py``). Its results equal the other paths' as long as every race
 of a step needs the same physics sub-step count (no car above about 39 m/s), and as long as
@@ -50,10 +50,12 @@ from baselines.controllers import (
     race_torcs_actions,
 )
 from baselines.race_inputs import RACE_INPUTS, race_inputs
-from robo_arena.envs.race.config import RaceConfig
+from robo_arena import race_v0
+from robo_arena.envs.race.batch import RaceBatch, observe_batches
+from robo_arena.envs.race.config import MAX_CARS
 from robo_arena.envs.race.env import action_controls
 from robo_arena.envs.race.sensors import OBSERVATION_SIZE
-from robo_arena.envs.race.simulation import RaceSimulation, observe_races
+from robo_arena.sim.validation import check_int
 
 # actions -> (network outputs, gearbox, action_type of race_v0)
 ACTIONS = {
@@ -61,7 +63,6 @@ ACTIONS = {
     "continuous": (3, "automatic", "continuous"),  # steer, accel, brake
     "discrete": (2, "automatic", "discrete"),  # seed 003: rotation, acceleration
 }
-ALLOWED_K = (1, 2, 4, 8, 16)
 
 
 @dataclass
@@ -105,7 +106,7 @@ class RaceEvaluator:
 
     Args:
         track: race_v0 track name ("circuit", "oval", "random").
-        k: cars per race (seed 000: 1, 2, 4, 8, 16).
+        k: cars per race, 1 to race_v0's 16 (seed 000 raced 1, 2, 4, 8 and 16).
         sensors: "torcs" (60 inputs) or "lasers7" (8 inputs).
         actions: "torcs" (seed 000's 5 outputs, manual gearbox, via race_torcs_actions),
             "continuous" (3 outputs, automatic gearbox) or "discrete" (seed 003's 2 outputs).
@@ -135,12 +136,11 @@ class RaceEvaluator:
     sensor_noise: float = field(default=0.0)
     stall_steps: int = 100  # end a race when no car gained stall_distance in this many steps (0: never)
     stall_distance: float = 1.0  # m
-    shared_space: bool = False  # batched races in one RaceSimulation (one physics call a step)
+    shared_space: bool = False  # batched races in one RaceBatch (one physics call a step)
     inputs: str = "unit"  # network inputs: race_v0's observation ("unit") or re-centred ("centred")
 
     def __post_init__(self) -> None:
-        if self.k not in ALLOWED_K:
-            raise ValueError(f"RaceEvaluator: k={self.k!r} is not allowed; choose one of {ALLOWED_K}")
+        check_int("k", self.k, 1, MAX_CARS)
         if self.actions not in ACTIONS:
             raise ValueError(f"RaceEvaluator: actions={self.actions!r} is not allowed; choose one of {tuple(ACTIONS)}")
         if not isinstance(self.track, str):
@@ -152,20 +152,29 @@ class RaceEvaluator:
             raise ValueError(f"RaceEvaluator: inputs={self.inputs!r} is not allowed; choose one of {RACE_INPUTS}")
         if not isinstance(self.shared_space, bool):
             raise ValueError(f"RaceEvaluator: shared_space must be True or False, got {self.shared_space!r}")
-        if isinstance(self.stall_steps, bool) or not isinstance(self.stall_steps, int) or self.stall_steps < 0:
-            raise ValueError(f"RaceEvaluator: stall_steps must be an int >= 0, got {self.stall_steps!r}")
-        self.race_config(self.k)  # validates every race_v0 argument
+        check_int("stall_steps", self.stall_steps, 0)
+        self.races(self.k)  # validates every race_v0 argument
 
     # ------------------------------------------------------------------ build
-    def race_config(self, n_cars: int) -> RaceConfig:
+    def race_kwargs(self, n_cars: int) -> dict:
+        """race_v0's arguments for a race of ``n_cars`` of these genomes."""
         _, gearbox, action_type = ACTIONS[self.actions]
-        return RaceConfig(
+        return dict(
             n_cars=n_cars, track=self.track, action_type=action_type, gearbox=gearbox,
             sensors=self.sensors, sensor_noise=self.sensor_noise, crash=self.crash,
             car_collisions=self.car_collisions, max_damage=self.max_damage,
             max_laps=self.max_laps, max_steps=self.max_steps, start=self.start,
             control_hz=self.control_hz,
         )
+
+    def races(self, n_cars: int, n_races: int = 1) -> RaceBatch:
+        """``n_races`` races of ``n_cars`` cars side by side (race_v0's batch API)."""
+        return race_v0.batch_env(n_races, **self.race_kwargs(n_cars))
+
+    @property
+    def race_length(self) -> float:
+        """Metres of a whole race (``max_laps`` laps of the track): the cap on the fitness."""
+        return self.races(1).race_length
 
     def controller(self) -> FeedForward:
         n_out = ACTIONS[self.actions][0]
@@ -229,7 +238,7 @@ class RaceEvaluator:
     def _assemble(self, cars: list[CarResult]) -> EvaluationResult:
         cat = lambda name: np.concatenate([getattr(c, name) for c in cars])  # noqa: E731
         distance, time = cat("distance"), cat("time")
-        race_length = self.max_laps * _track_length(self.track)
+        race_length = self.race_length
         criteria = np.stack([distance - race_length, -time], axis=1)
         return EvaluationResult(
             fitness=distance, criteria=criteria, laps=cat("laps"), clean_laps=cat("clean_laps"),
@@ -240,7 +249,7 @@ class RaceEvaluator:
     def _run_races(self, blocks: list[np.ndarray], seed: int, indices: list[int]) -> list[CarResult]:
         """Step every race of ``blocks`` side by side; one controller call per step for all cars.
 
-        Each race has its own ``RaceSimulation``; with ``shared_space`` the races of k cars
+        Each race has its own ``RaceBatch``; with ``shared_space`` the races of k cars
         share one (``n_races=...``) and a smaller last race has its own. The rules (stall,
         crashes, step counts) apply race by race either way.
         """
@@ -250,7 +259,7 @@ class RaceEvaluator:
         groups = ([list(range(full))] if full else []) + [[i] for i in range(full, len(blocks))]
         units = []  # (simulation, its races' block indices), in block order: cars stack as the genomes do
         for members in groups:
-            sim = RaceSimulation(self.race_config(len(blocks[members[0]])), n_races=len(members))
+            sim = self.races(len(blocks[members[0]]), len(members))
             sim.reset(np.random.default_rng(np.random.SeedSequence([int(seed), int(indices[members[0]])])))
             units.append((sim, members))
         # block i -> (its simulation, its rows in that simulation, its rows among all cars)
@@ -303,7 +312,7 @@ class RaceEvaluator:
             for i, (sim, local, cars) in enumerate(where)
         ]
 
-    def _stalled(self, sim: RaceSimulation, rows: np.ndarray, checkpoint: list, i: int) -> bool:
+    def _stalled(self, sim: RaceBatch, rows: np.ndarray, checkpoint: list, i: int) -> bool:
         """True when no racing car of ``rows`` gained ``stall_distance`` since the last check
         (seed 000's stuck car)."""
         distance = sim.distance()[rows]
@@ -311,14 +320,14 @@ class RaceEvaluator:
         checkpoint[i] = distance.copy()
         return bool(gain.size == 0 or gain.max() < self.stall_distance)
 
-    def _observe(self, sims: list[RaceSimulation]) -> np.ndarray:
+    def _observe(self, sims: list[RaceBatch]) -> np.ndarray:
         """(cars, n_in) float64 observations of all cars of ``sims``, as each ``sim.observe()``."""
-        return observe_races(sims).astype(np.float64)
+        return observe_batches(sims).astype(np.float64)
 
-    def _car_result(self, sim: RaceSimulation, agent_steps: np.ndarray, clean_laps: np.ndarray, rows: np.ndarray,
+    def _car_result(self, sim: RaceBatch, agent_steps: np.ndarray, clean_laps: np.ndarray, rows: np.ndarray,
                     env_steps: int) -> CarResult:
         """The cars ``rows`` of ``sim`` (one race), raced for ``env_steps`` control steps."""
-        race_length = self.max_laps * sim.track.length
+        race_length = sim.race_length
         duration = self.max_steps * sim.dt
         finished = sim.finished[rows].copy()
         time = np.where(finished, agent_steps * sim.dt, duration)  # s from the start signal
@@ -327,12 +336,6 @@ class RaceEvaluator:
             clean_laps=clean_laps.copy(), crashed=sim.crashed[rows].copy(), finished=finished,
             agent_steps=agent_steps.copy(), env_steps=env_steps,
         )
-
-
-def _track_length(track: str) -> float:
-    from robo_arena.envs.race.tracks import make_track
-
-    return float(make_track(track).length)
 
 
 def _take(params, rows: np.ndarray):

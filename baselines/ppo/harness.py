@@ -38,7 +38,7 @@ class PPOMethod:
         from baselines.ppo.selfplay import FrozenPolicy
         from baselines.ppo.train import train_ppo
 
-        env_name = task.env_module.rsplit(".", 1)[-1]
+        env_name = task.env_name
         defaults = PPO_DEFAULTS[env_name]
         choices = {key: value for key, value in defaults.env_kwargs.items() if key in task.tunable}
         config = defaults.replace(seed=seed, total_timesteps=10**12, progress_bar=False)
@@ -75,7 +75,7 @@ class PPOBatchedMethod:
         from baselines.ppo.race_vec_env import RaceVecEnv
         from baselines.ppo.train import train_ppo
 
-        if not task.env_module.endswith("race_v0"):
+        if not task.batched:
             raise ValueError(f"ppo-batched trains on race tasks only; task {task.id} runs {task.env_module} "
                              "(use the ppo method)")
         defaults = PPO_DEFAULTS["race_v0"]

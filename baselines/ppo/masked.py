@@ -84,7 +84,7 @@ class MaskedPPO(PPO):
         super().__init__(*args, **kwargs)
 
     def learn(self, *args, **kwargs):
-        previous = torch.distributions.Distribution._validate_args
+        previous = torch.distributions.Distribution._validate_args  # noqa: SLF001 no public getter in torch
         torch.distributions.Distribution.set_default_validate_args(self.validate_distribution_args)
         try:
             return super().learn(*args, **kwargs)

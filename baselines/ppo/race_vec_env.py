@@ -4,8 +4,8 @@
 one pymunk step, one dynamics call and one sensor call per copy and control step. The race's
 step costs mostly per call, not per car, so
 copies of 8 cars spend most of their time on call overhead. :class:`RaceVecEnv` runs the
-``n_races`` copies as races side by side in one
-:class:`~robo_arena.envs.race.simulation.RaceSimulation` (``n_races=R``) and reads and writes
+``n_races`` copies as races side by side in one :class:`~robo_arena.envs.race.batch.RaceBatch`
+(``race_v0.batch_env(n_races=R, ...)``) and reads and writes
 slots as numpy arrays, with no per-agent dicts on the way: one call per control step for all
 cars (``benchmarks/ppo_throughput.py`` measures both adapters).
 
@@ -27,7 +27,7 @@ Slot recycling (``spare_races=M``, off by default; ``spare_copies`` of ``make_ve
 A car that ends frees its slot at once (the slot then waits, masked, as above); after each
 step, while ``n_cars`` slots are free and a race is idle (all its cars ended), the lowest idle
 race starts anew with its cars in the lowest free slots, and a race that is over waits out of
-the race (``RaceSimulation.retire_races``) until then. Episodes run to their own end, nothing is
+the race (``RaceBatch.retire_races``) until then. Episodes run to their own end, nothing is
 truncated or fabricated, and each hand-over is a ``done=True`` followed by a grid start's
 observation, as :class:`ParallelEnvVecEnv`'s ``spare_copies`` does; ``env_episode`` comes on
 the slot of the race's first car that ended in its last step. ``slot_car[s]`` is the
@@ -39,7 +39,7 @@ in the same step, as an SB3 VecEnv's sub-env resets itself. The ending step repo
 ``done=True`` with ``terminal_observation``, ``TimeLimit.truncated`` and ``episode`` as above;
 the observation returned is the new car's at its grid place, so no slot ever waits
 (``step_live`` stays True) and no spare races are needed. A car's time limit is ``max_steps``
-of its own (``RaceSimulation.car_steps``), and each car's episode is reported on its slot as an
+of its own (``RaceBatch.car_steps``), and each car's episode is reported on its slot as an
 ``env_episode`` of one agent (``"l"``: the car's steps). Only for cars that cannot interact:
 ``car_collisions=False`` (ghost cars, PPO's default) and ``sensors="lasers7"`` (the torcs preset
 senses opponents, who would no longer have started with the car); then a car's episode is
@@ -74,10 +74,10 @@ import numpy as np
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env import VecEnv
 
-from robo_arena.envs.race.env import RaceEnv, action_controls, car_infos
-from robo_arena.envs.race.simulation import RaceSimulation
+from robo_arena import race_v0
+from robo_arena.envs.race.env import action_controls
 from robo_arena.errors import UserError
-from robo_arena.sim.validation import check_action_rows, check_seed
+from robo_arena.sim.validation import check_action_rows, check_seed, whole_numbers
 
 MAX_RACES = 4096  # n_races + spare_races of one batch
 
@@ -96,8 +96,8 @@ class RaceVecEnv(VecEnv):
     :param simulation: a batch of ``n_races + spare_races`` races built by someone else (the
         harness's :meth:`~robo_arena.bench.monitor.LearningCostMonitor.make_race_batch`),
         with ``env`` (the race_v0 env that describes every race: config and spaces) and the
-        :class:`~robo_arena.envs.race.simulation.RaceSimulation` interface; ``env_kwargs``
-        must then be empty. Default: a ``RaceSimulation`` of ``race_v0(**env_kwargs)``.
+        :class:`~robo_arena.envs.race.batch.RaceBatch` interface; ``env_kwargs`` must then be
+        empty. Default: ``race_v0.batch_env(n_races + spare_races, **env_kwargs)``.
     """
 
     def __init__(self, env_kwargs: dict[str, Any] | None = None, n_races: int = 2, spare_races: int = 0,
@@ -107,13 +107,13 @@ class RaceVecEnv(VecEnv):
             raise ValueError("RaceVecEnv: render_mode must be None (a batch of races has no single picture)")
         for name, value, low in (("n_races", n_races, 1), ("spare_races", spare_races, 0)):
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
-                raise UserError(f"RaceVecEnv: {name}={value!r}; must be an integer >= {low}")
+                raise UserError(f"RaceVecEnv: {name}={value!r} is not allowed; allowed: {whole_numbers(low)}")
         if n_races + spare_races > MAX_RACES:
             raise UserError(f"RaceVecEnv: n_races={n_races} + spare_races={spare_races} is more than one batch "
                             f"holds; allowed: n_races + spare_races <= {MAX_RACES}")
         if simulation is None:
-            self.prototype = RaceEnv(**env_kwargs)  # validates the arguments and builds the spaces
-            self.sim = RaceSimulation(self.prototype.config, n_races=n_races + spare_races)  # checks the track
+            self.sim = race_v0.batch_env(n_races + spare_races, **env_kwargs)  # checks the arguments and the track
+            self.prototype = self.sim.env  # the race every copy runs: config and spaces
         else:
             if env_kwargs:
                 raise ValueError(f"RaceVecEnv: pass env_kwargs or simulation, not both (env_kwargs={env_kwargs!r})")
@@ -198,7 +198,7 @@ class RaceVecEnv(VecEnv):
         self._ep_len[:] = 0
         self._car_t0[:] = time.perf_counter()
         self._final = [{} for _ in range(sim.n_races)]
-        self.reset_infos = car_infos(sim, list(range(self.num_envs)))
+        self.reset_infos = sim.infos(range(self.num_envs))
         self._reset_options()
         return self._obs.copy()
 
@@ -281,7 +281,7 @@ class RaceVecEnv(VecEnv):
     def _end_cars(self, slots, cars, terminated, last_observations, infos) -> None:
         now = time.perf_counter()
         for slot, car, is_terminal, last, info in zip(slots.tolist(), cars.tolist(), terminated.tolist(),
-                                                      last_observations, car_infos(self.sim, cars.tolist())):
+                                                      last_observations, self.sim.infos(cars.tolist())):
             race, j = divmod(car, self.n_cars)
             episode = {"r": float(self._ep_return[slot]), "l": int(self._ep_len[slot]), "t": now - self._car_t0[car]}
             self._final[race][self.agents[j]] = dict(info, episode=episode, terminated=is_terminal)
@@ -320,7 +320,7 @@ class RaceVecEnv(VecEnv):
         self._ep_return[slots] = 0.0
         self._ep_len[slots] = 0
         self._car_t0[cars] = time.perf_counter()
-        for slot, info in zip(slots.tolist(), car_infos(sim, cars.tolist())):
+        for slot, info in zip(slots.tolist(), sim.infos(cars.tolist())):
             self.reset_infos[slot] = info
 
     def _start_spare_races(self) -> None:
@@ -347,7 +347,7 @@ class RaceVecEnv(VecEnv):
         self._ep_return[new_slots] = 0.0
         self._ep_len[new_slots] = 0
         self._car_t0[cars] = time.perf_counter()
-        for slot, info in zip(new_slots.tolist(), car_infos(sim, cars.tolist())):
+        for slot, info in zip(new_slots.tolist(), sim.infos(cars.tolist())):
             self.reset_infos[slot] = info
 
     # -- the rest of the VecEnv interface ------------------------------------------------

@@ -44,7 +44,7 @@ def other_role(role: str) -> str:
 def _copy_policy(policy):
     """An independent copy of an SB3 policy (rebuilt from its constructor arguments + weights)."""
     if hasattr(policy, "_get_constructor_parameters") and hasattr(policy, "state_dict"):
-        clone = type(policy)(**policy._get_constructor_parameters())
+        clone = type(policy)(**policy._get_constructor_parameters())  # noqa: SLF001 SB3 policies offer no public form
         clone.load_state_dict({k: v.detach().clone() for k, v in policy.state_dict().items()})
         return clone.to(policy.device)
     return copy.deepcopy(policy)

@@ -7,7 +7,7 @@ Setup: seed 003's GA exactly as :func:`baselines.harness_methods.ga_seed003` bui
 network read through ``race_discrete_actions``, ``GA.preset("seed003")`` with a population of
 10. A generation is one race of its 10 genomes, one car each, as ghost cars
 (``car_collisions=False``, ``crash="destroy"``, ``max_laps=1``, ``max_steps=1200``), with the
-harness's race loop (``NeuroEvolutionMethod._race``, including its stall rule: the race ends
+harness's race loop (``NeuroEvolutionMethod.race``, including its stall rule: the race ends
 when no car has gained 1 m in 5 s). Fitness is the distance driven, capped at one lap.
 
 Training conditions (one run per seed; everything is drawn from ``np.random.default_rng(seed)``,
@@ -94,7 +94,7 @@ __all__ = [
 
 
 class _Recorded:
-    """A race env seen through the interface ``NeuroEvolutionMethod._race`` uses, which keeps
+    """A race env seen through the interface ``NeuroEvolutionMethod.race`` uses, which keeps
     every car's latest info and counts agent steps (one per live car per step)."""
 
     def __init__(self, env):
@@ -238,7 +238,7 @@ def run_one(train: str, seed: int, generations: int, n_test: int) -> dict:
     setup = method.setup
     network = FeedForward(8, setup.hidden, setup.n_outputs)
     rng = np.random.default_rng(seed)
-    algorithm = method._make_algorithm(network.n_params, rng)
+    algorithm = method.make_algorithm(network.n_params, rng)
     env = _Recorded(_make_env(n_cars=setup.cars_per_race, track=train, max_steps=TRAIN_MAX_STEPS))
     track_seeds, best = [], []
     for _ in range(generations):
@@ -251,8 +251,8 @@ def run_one(train: str, seed: int, generations: int, n_test: int) -> dict:
         distance = np.zeros(len(genomes))
         for start in range(0, len(genomes), setup.cars_per_race):
             group = genomes[start : start + setup.cars_per_race]
-            d, _ = method._race(env, network, group, race_seed)
-            lap_length = env.unwrapped.config.max_laps * env.unwrapped.sim.track.length
+            d, _ = method.race(env, network, group, race_seed)
+            lap_length = env.unwrapped.race_length
             distance[start : start + len(group)] = np.minimum(d, lap_length)
         algorithm.tell(distance)
         best.append(float(distance.max()))
@@ -260,7 +260,7 @@ def run_one(train: str, seed: int, generations: int, n_test: int) -> dict:
 
     def drive(test_env, test_seed):
         recorded = _Recorded(test_env)
-        method._race(recorded, network, genome[None], test_seed)
+        method.race(recorded, network, genome[None], test_seed)
         return recorded.final["car_0"]
 
     return {

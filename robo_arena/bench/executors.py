@@ -152,8 +152,9 @@ def make_executor(kind: str = "serial", n_workers: int | None = None, client: An
     if kind == "serial":
         return SerialExecutor()
     if kind == "process":
-        pool = concurrent.futures.ProcessPoolExecutor(max_workers=n_workers or os.cpu_count() or 1)
-        pool.n_workers = pool._max_workers  # type: ignore[attr-defined]
+        workers = n_workers or os.cpu_count() or 1
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers)
+        pool.n_workers = workers  # type: ignore[attr-defined]
         return pool
     return DaskExecutor(client, n_workers, scheduler)
 

@@ -20,16 +20,16 @@ pure function of the results files: :func:`robo_arena.bench.results_page.write_r
 rebuilds ``docs/results.md`` byte for byte.
 
 The harness itself names no paper, method or finding. A package registers its findings with
-:func:`register_findings` (a :class:`FindingSet`: the findings, how each results folder was
-made, and the file a reader edits), from the function its ``robo_arena.methods`` entry point
-names (:func:`baselines.registration.register` registers :mod:`baselines.findings`); the
-results page reads :func:`registered_findings`. The helpers below (verdicts, formatting,
+:func:`robo_arena.bench.registry.register_findings` (a :class:`FindingSet`: the findings, how
+each results folder was made, and the file a reader edits), from the function its
+``robo_arena.methods`` entry point names (:func:`baselines.registration.register` registers
+:mod:`baselines.findings`); the results page reads
+:func:`robo_arena.bench.registry.registered_findings`. The helpers below (verdicts, formatting,
 figures, :func:`compare_costs`, :func:`compare_scores`) are what a finding's measure uses.
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -374,30 +374,3 @@ class FindingSet:
     findings: tuple[Finding, ...]
     scale: dict[str, tuple[str, str]] = field(default_factory=dict)
     source: str = ""
-
-
-_SETS: dict[str, FindingSet | str] = {}  # name -> the set, or "module:attribute" where it lives
-
-
-def register_findings(name: str, finding_set: FindingSet | str) -> None:
-    """Register ``finding_set`` (a :class:`FindingSet`, or ``"module:attribute"`` naming one,
-    imported only when the results page is built) under ``name``; a second registration of a
-    name replaces the first. Sets are shown in the order of their first registration."""
-    if not isinstance(finding_set, (FindingSet, str)):
-        raise TypeError(f"register_findings({name!r}): a FindingSet or 'module:attribute', got {finding_set!r}")
-    _SETS[name] = finding_set
-
-
-def registered_findings() -> list[FindingSet]:
-    """Every registered set, after the method registry has loaded its entry points (which is
-    where packages register their findings)."""
-    from robo_arena.bench.registry import REGISTRY
-
-    REGISTRY.load_plugins()
-    sets = []
-    for name, entry in list(_SETS.items()):
-        if isinstance(entry, str):
-            module, _, attribute = entry.partition(":")
-            entry = _SETS[name] = getattr(importlib.import_module(module), attribute)
-        sets.append(entry)
-    return sets

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING
 
@@ -201,7 +202,7 @@ class LearningCostMonitor:
         self.budget = check_budget(task.budget if budget is None else budget)
         self._count_cost = COST_COUNTERS[task.cost]
         self._progress = SUCCESS_CRITERIA[task.success]
-        self._agent_succeeded = AGENT_SUCCEEDED[task.success]
+        self.agent_succeeded = AGENT_SUCCEEDED[task.success]
         self.charges_attempts = task.cost_rule == "attempts"
         role = task.extra.get("role")
         self.learner_prefix = f"{role}_" if role else ""  # the learner's agents' names start with it
@@ -224,7 +225,7 @@ class LearningCostMonitor:
     # ------------------------------------------------------------ for methods
     def make_env(self, **choices) -> "MonitoredEnv":
         """A monitored environment of the task (``choices``: the task's tunable arguments)."""
-        self._check_running()
+        self.check_running()
         env = MonitoredEnv(self.task.make_env(**choices), self)
         self.env_choices = dict(choices)  # evaluations play the environment the method chose
         return env
@@ -236,12 +237,12 @@ class LearningCostMonitor:
         training only)."""
         from robo_arena.bench.race_batch import MonitoredRaceBatch
 
-        self._check_running()
+        self.check_running()
         batch = MonitoredRaceBatch(self, n_races, choices)
         self.env_choices = dict(choices)
         return batch
 
-    def _count_episodes(self, n: int) -> None:
+    def count_episodes(self, n: int) -> None:
         """``n`` episodes started (a reset, or the first steps of a batch's races)."""
         self.record.episodes += n
         if self.task.cost in PER_RESET_COSTS and not self.charges_attempts:
@@ -251,12 +252,12 @@ class LearningCostMonitor:
         """Whether ``agent`` is one of the learner's agents (its steps and episodes are charged)."""
         return agent.startswith(self.learner_prefix)
 
-    def _start_agent_episodes(self, n: int) -> range:
+    def start_agent_episodes(self, n: int) -> range:
         """``n`` learner agent episodes start now, in slot order: their numbers."""
         self.record.agent_episodes += n
         return self.ledger.start(n)
 
-    def _end_agent_episodes(self, failed: int, winners=()) -> None:
+    def end_agent_episodes(self, failed: int, winners=()) -> None:
         """``failed`` learner episodes ended without success; ``winners``: the numbers of
         episodes that succeeded in this step (the lowest is the run's winner)."""
         if failed:
@@ -277,8 +278,16 @@ class LearningCostMonitor:
     def stopped(self) -> bool:
         return self.record.stop_reason is not None
 
-    # ------------------------------------------------------------ book-keeping
-    def _check_running(self) -> None:
+    # ------------------------------------------------------------ charging API
+    # What the harness's monitored environments (MonitoredEnv here, MonitoredRaceBatch in
+    # robo_arena.bench.race_batch) call to charge what they see: every call of the simulation
+    # goes through counted_call, and what it did is charged with count_reset / count_episodes,
+    # count_env_step / count_steps and the agent-episode pair of the attempts rule
+    # (start_agent_episodes, end_agent_episodes). A method never calls these: it gets its
+    # environments from make_env or make_race_batch, which charge for it.
+    def check_running(self) -> None:
+        """Raise :class:`TrainingStopped` once training has ended, and stop a run (reason
+        ``"bypassed"``) when some simulation call happened that the monitor did not make."""
         if self.stopped:
             raise TrainingStopped(self.record.stop_reason)
         self._check_not_bypassed()
@@ -294,6 +303,17 @@ class LearningCostMonitor:
         """The calls made so far (by a monitored env or an evaluation) are the monitor's own."""
         self._calls_seen = simulation_calls()
 
+    @contextmanager
+    def counted_call(self):
+        """Around one reset or step of a monitored simulation: :meth:`check_running` first, and
+        afterwards (even if the call raised) the simulation calls it made are the monitor's own.
+        What the call did is charged separately (:meth:`count_steps`, :meth:`count_episodes`)."""
+        self.check_running()
+        try:
+            yield
+        finally:
+            self._account_calls()
+
     def check_seed(self, seed) -> None:
         """Refuse a training episode on one of the task's held-out test seeds."""
         if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and int(seed) in self.test_seeds:
@@ -303,13 +323,15 @@ class LearningCostMonitor:
                 "train on any other seed"
             )
 
-    def _on_reset(self) -> None:
-        self._check_running()
+    def count_reset(self) -> None:
+        """A monitored environment is about to reset: a due evaluation runs first (it may stop
+        training), then one episode is counted."""
+        self.check_running()
         evaluation = self.task.evaluation
         record = self.record
         if evaluation and record.episodes and record.episodes % evaluation["every"] == 0:
             self._evaluate()  # before the next episode starts; may stop training
-        self._count_episodes(1)
+        self.count_episodes(1)
 
     def _evaluate(self) -> None:
         if self._controller_source is None:
@@ -365,13 +387,15 @@ class LearningCostMonitor:
         else:
             record.score = record.best_progress
 
-    def _on_step(self, actions, terminations: dict, infos: dict, new_collisions: int = 0) -> None:
+    def count_env_step(self, actions, terminations: dict, infos: dict, new_collisions: int = 0) -> None:
+        """Charge one step of a monitored environment from what it returned (``actions``: the
+        agents that acted; ``new_collisions``: collision events its infos' counters gained)."""
         learner_steps = sum(1 for agent in actions if self.is_learner(agent))
         destroyed = _cars_destroyed(terminations, infos, new_collisions)
-        self._count_steps(1, len(actions), self._count_cost(terminations, infos, new_collisions),
+        self.count_steps(1, len(actions), self._count_cost(terminations, infos, new_collisions),
                           float(self._progress(infos)), learner_steps, destroyed)
 
-    def _count_steps(self, env_steps: int, agent_steps: int, cost: int, progress: float,
+    def count_steps(self, env_steps: int, agent_steps: int, cost: int, progress: float,
                      learner_agent_steps: int, cars_destroyed: int) -> None:
         """Charge ``env_steps`` environment steps (one control step of one race each) holding
         ``agent_steps`` agent-steps (``learner_agent_steps`` of them the learner's), ``cost``
@@ -430,26 +454,21 @@ class MonitoredEnv(BaseParallelWrapper):
     def reset(self, seed=None, options=None):
         monitor = self._monitor
         monitor.check_seed(seed)
-        monitor._on_reset()
+        monitor.count_reset()
         self._abandon_race()
-        monitor._end_agent_episodes(len(self._numbers))  # reset before their end: failed
+        monitor.end_agent_episodes(len(self._numbers))  # reset before their end: failed
         self._numbers = {}
-        try:
+        with monitor.counted_call():
             result = self.env.reset(seed=seed, options=options)
-        finally:
-            monitor._account_calls()
         self._collisions = {}
         self._race_steps = 0
         learners = [agent for agent in self.env.agents if monitor.is_learner(agent)]
-        self._numbers = dict(zip(learners, monitor._start_agent_episodes(len(learners))))
+        self._numbers = dict(zip(learners, monitor.start_agent_episodes(len(learners))))
         return result
 
     def step(self, actions):
-        self._monitor._check_running()
-        try:
+        with self._monitor.counted_call():
             observations, rewards, terminations, truncations, infos = self.env.step(actions)
-        finally:
-            self._monitor._account_calls()
         new_collisions = 0
         for agent, info in infos.items():
             if "collisions" in info:
@@ -461,7 +480,7 @@ class MonitoredEnv(BaseParallelWrapper):
         if outcomes is not None:
             self._record_race_ends(outcomes, terminations, truncations, infos)
         self._count_agent_episodes(terminations, truncations, infos)
-        monitor._on_step(actions, terminations, infos, new_collisions)
+        monitor.count_env_step(actions, terminations, infos, new_collisions)
         return observations, rewards, terminations, truncations, infos
 
     def _count_agent_episodes(self, terminations, truncations, infos) -> None:
@@ -471,13 +490,13 @@ class MonitoredEnv(BaseParallelWrapper):
         winners, failed = [], 0
         for agent, number in list(self._numbers.items()):
             info = infos.get(agent, {})
-            if monitor._agent_succeeded(info, target):
+            if monitor.agent_succeeded(info, target):
                 winners.append(number)
             elif terminations.get(agent) or truncations.get(agent):
                 failed += 1
             if terminations.get(agent) or truncations.get(agent):
                 del self._numbers[agent]
-        monitor._end_agent_episodes(failed, winners)
+        monitor.end_agent_episodes(failed, winners)
 
     def _record_race_ends(self, outcomes: RaceOutcomes, terminations, truncations, infos) -> None:
         self._race_steps += 1
@@ -499,7 +518,7 @@ class MonitoredEnv(BaseParallelWrapper):
     def _race_figures(self) -> tuple[float, float]:
         """(race length in metres, seconds raced so far)"""
         unwrapped = self.env.unwrapped
-        return unwrapped.config.max_laps * unwrapped.sim.track.length, self._race_steps / unwrapped.config.control_hz
+        return unwrapped.race_length, self._race_steps / unwrapped.config.control_hz
 
     @property
     def monitor_record(self) -> CostRecord:

@@ -3,11 +3,11 @@
 :meth:`LearningCostMonitor.make_race_batch(n_races, **choices)
 <robo_arena.bench.monitor.LearningCostMonitor.make_race_batch>` builds the task's race_v0
 (the method's ``choices`` validated as for ``make_env``) and runs ``n_races`` of its races
-side by side in one :class:`~robo_arena.envs.race.simulation.RaceSimulation`
-(``n_races=...``). A method drives the batch through the simulation's own interface
-(``reset``, ``reset_races``, ``reset_cars``, ``retire_races``, ``step``, ``observe`` and the
-per-car arrays), as :class:`baselines.ppo.RaceVecEnv` does; every state-changing call goes
-through the monitor, which reads its charges from the simulation itself, never from the method:
+side by side in one :class:`~robo_arena.envs.race.batch.RaceBatch` (race_v0's public batch
+API). A method drives it through the batch's own interface (``reset``, ``reset_races``,
+``reset_cars``, ``retire_races``, ``step``, ``observe``, ``infos`` and the per-car arrays), as
+:class:`baselines.ppo.RaceVecEnv` does; every state-changing call goes through the monitor's
+charging API, which reads its charges from the batch itself, never from the method:
 
 * a race's first control step after ``reset`` or ``reset_races`` starts an episode (a race
   that is reset and retired before it steps is none);
@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robo_arena.envs.race.simulation import RaceSimulation
+from robo_arena.envs.race.batch import RaceBatch
 
 BATCH_COSTS = ("cars_destroyed", "episodes")
 BATCH_SUCCESS = ("clean_laps",)
@@ -42,21 +42,23 @@ class MonitoredRaceBatch:
 
     ``env`` is the task's race_v0 environment with the method's choices (for its ``config``
     and spaces; it is never reset or stepped). Reads (``alive``, ``race``, ``race_steps``,
-    ``clean_laps``, ``distance()``, ...) go to the simulation.
+    ``clean_laps``, ``distance()``, ``infos(rows)``, ...) go to the
+    :class:`~robo_arena.envs.race.batch.RaceBatch`.
     """
 
     def __init__(self, monitor, n_races: int, choices: dict):
         task = monitor.task
-        if not task.env_module.endswith("race_v0"):
-            raise ValueError(f"make_race_batch: task {task.id} is not a race task ({task.env_module})")
+        if not task.batched:
+            raise ValueError(f"make_race_batch: task {task.id} is not a race task "
+                             f"({task.env_module} has no batch_env)")
         if task.evaluation is not None or task.success not in BATCH_SUCCESS or task.cost not in BATCH_COSTS:
             raise ValueError(
                 f"make_race_batch: task {task.id} (cost {task.cost!r}, success {task.success!r}) is not supported; "
                 f"a batch supports cost in {BATCH_COSTS} and success in {BATCH_SUCCESS}, judged during training"
             )
-        self.env = task.make_env(**choices).unwrapped
+        self._sim: RaceBatch = task.make_batch(n_races, **choices)
+        self.env = self._sim.env
         self._monitor = monitor
-        self._sim = RaceSimulation(self.env.config, n_races=n_races)
         self._destroyed_cost = task.cost == "cars_destroyed"
         self._pending = np.zeros(n_races, bool)  # reset, not yet stepped: its episode starts at its first step
         n = n_races * self.env.config.n_cars
@@ -69,17 +71,13 @@ class MonitoredRaceBatch:
         return getattr(self._sim, name)
 
     def _call(self, method, *args):
-        monitor = self._monitor
-        monitor._check_running()
-        try:
+        with self._monitor.counted_call():
             return method(*args)
-        finally:
-            monitor._account_calls()
 
     def _abandon(self, cars: np.ndarray) -> None:
         """``cars`` (a mask) leave their episodes before these ended: each running one failed."""
         running = cars & (self._number >= 0)
-        self._monitor._end_agent_episodes(int(running.sum()))
+        self._monitor.end_agent_episodes(int(running.sum()))
         self._number[running] = -1
 
     def _race_cars(self, races) -> np.ndarray:
@@ -99,7 +97,7 @@ class MonitoredRaceBatch:
         self._car_pending[cars] = True
 
     def reset_cars(self, cars, rng: np.random.Generator) -> None:
-        """Restart single cars (ghost cars only, see ``RaceSimulation.reset_cars``); a car's
+        """Restart single cars (ghost cars only, see :meth:`RaceBatch.reset_cars`); a car's
         new episode starts at its next control step."""
         self._call(self._sim.reset_cars, cars, rng)
         mask = np.zeros(self._sim.n, bool)
@@ -124,13 +122,13 @@ class MonitoredRaceBatch:
         self._pending &= ~racing
         monitor = self._monitor
         if started:
-            monitor._count_episodes(started)
+            monitor.count_episodes(started)
         destroyed = int((events.crashed & acting).sum())
         self._count_car_episodes(acting, events)
         cost = destroyed if self._destroyed_cost else 0
         progress = float(sim.clean_laps[acting].max(initial=0))
         n_acting = int(acting.sum())
-        monitor._count_steps(int(racing.sum()), n_acting, cost, progress, n_acting, destroyed)
+        monitor.count_steps(int(racing.sum()), n_acting, cost, progress, n_acting, destroyed)
         return events
 
     def _count_car_episodes(self, acting: np.ndarray, events) -> None:
@@ -140,10 +138,10 @@ class MonitoredRaceBatch:
         starting = np.flatnonzero(acting & self._car_pending)
         self._car_pending[starting] = False
         if starting.size:
-            self._number[starting] = np.asarray(monitor._start_agent_episodes(int(starting.size)))
+            self._number[starting] = np.asarray(monitor.start_agent_episodes(int(starting.size)))
         running = acting & (self._number >= 0)
         won = running & (sim.clean_laps >= monitor.task.target)
         ended = running & (events.crashed | events.finished | events.stalled)
         failed = ended & ~won
-        monitor._end_agent_episodes(int(failed.sum()), self._number[won].tolist())
+        monitor.end_agent_episodes(int(failed.sum()), self._number[won].tolist())
         self._number[ended] = -1

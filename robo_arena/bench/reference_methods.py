@@ -37,9 +37,9 @@ class BBRMethod:
         self.n_cars = n_cars
 
     def train(self, task: Task, monitor: LearningCostMonitor, seed: int):
-        if task.env_module.endswith("predator_prey_v0"):
+        if task.env_name == "predator_prey_v0":
             return self._hunt(task, monitor, seed)
-        if task.env_module.endswith(("rover_v0", "phototaxis_v0")):
+        if task.env_name in ("rover_v0", "phototaxis_v0"):
             return self._single_robot(task, monitor, seed)
         from robo_arena.envs.race.heuristic import RaceBBR
 
@@ -73,7 +73,7 @@ class BBRMethod:
         from robo_arena.envs.heuristics import heuristic_for_env
 
         env = monitor.make_env()
-        env_name = task.env_module.rsplit(".", 1)[-1]
+        env_name = task.env_name
         monitor.register_controller(lambda: heuristic_for_env(env_name, env))
         driver = heuristic_for_env(env_name, env)
         rng = np.random.default_rng(seed)

@@ -22,6 +22,7 @@ shows them.
 
 from __future__ import annotations
 
+import importlib
 import re
 import warnings
 from collections.abc import Callable, Iterable, Iterator, MutableMapping
@@ -194,6 +195,36 @@ def register_method(name: str, factory: Callable[[], Method], *, envs: Iterable[
 def method_entries() -> dict[str, MethodEntry]:
     """Every registered method by name."""
     return REGISTRY.entries()
+
+
+_FINDING_SETS: dict[str, Any] = {}  # name -> a FindingSet, or "module:attribute" where it lives
+
+
+def register_findings(name: str, finding_set) -> None:
+    """Register ``finding_set`` for the results page: a
+    :class:`~robo_arena.bench.findings.FindingSet`, or ``"module:attribute"`` naming one (imported
+    only when the page is built, so registering costs nothing), under ``name``; a second
+    registration of a name replaces the first. Sets are shown in the order of their first
+    registration. A package calls it from the function its ``robo_arena.methods`` entry point names."""
+    if not isinstance(finding_set, str):
+        from robo_arena.bench.findings import FindingSet
+
+        if not isinstance(finding_set, FindingSet):
+            raise TypeError(f"register_findings({name!r}): a FindingSet or 'module:attribute', got {finding_set!r}")
+    _FINDING_SETS[name] = finding_set
+
+
+def registered_findings() -> list:
+    """Every registered :class:`~robo_arena.bench.findings.FindingSet`, after the entry points
+    have been loaded (which is where packages register theirs)."""
+    REGISTRY.load_plugins()
+    sets = []
+    for name, entry in list(_FINDING_SETS.items()):
+        if isinstance(entry, str):
+            module, _, attribute = entry.partition(":")
+            entry = _FINDING_SETS[name] = getattr(importlib.import_module(module), attribute)
+        sets.append(entry)
+    return sets
 
 
 def check_method(name: str, task: Task | str | None = None) -> MethodEntry:

@@ -17,8 +17,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from robo_arena.bench.findings import DECISION_RULES, VERDICTS, Data, Finding, Measurement, registered_findings
+from robo_arena.bench.findings import DECISION_RULES, VERDICTS, Data, Finding, Measurement
 from robo_arena.bench.grid import load_results
+from robo_arena.bench.registry import registered_findings
 from robo_arena.bench.stats import summarise
 
 FIGURES = "results_figures"

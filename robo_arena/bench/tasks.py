@@ -61,9 +61,35 @@ class Task:
     compared with ``target``). Evaluation episodes are not charged."""
     cost_rule: str = "v0"
 
+    @property
+    def env_name(self) -> str:
+        """The environment's name as the environment declares it (``raw_env.metadata["name"]``
+        of ``env_module``, e.g. ``"race_v0"``): what code that depends on the environment keys on."""
+        return importlib.import_module(self.env_module).raw_env.metadata["name"]
+
+    @property
+    def batched(self) -> bool:
+        """Whether the environment offers many episodes side by side (``batch_env`` in its
+        module, as race_v0's :func:`~robo_arena.race_v0.batch_env`): see :meth:`make_batch`."""
+        return hasattr(importlib.import_module(self.env_module), "batch_env")
+
+    def make_batch(self, n_races: int, **choices):
+        """``n_races`` episodes of the task's environment side by side (the module's
+        ``batch_env``), with a method's choices validated as for :meth:`make_env`."""
+        module = importlib.import_module(self.env_module)
+        if not hasattr(module, "batch_env"):
+            raise ValueError(f"task {self.id}: {self.env_module} has no batch_env (no batched episodes)")
+        self._check_choices(choices)
+        return module.batch_env(n_races, **{**self.env_kwargs, **choices})
+
     def make_env(self, **choices):
         """The task's environment with a method's (validated) choices of tunable arguments
         (naming a fixed argument with the task's own value is allowed)."""
+        self._check_choices(choices)
+        module = importlib.import_module(self.env_module)
+        return module.parallel_env(**{**self.env_kwargs, **choices})
+
+    def _check_choices(self, choices: dict) -> None:
         for name, value in choices.items():
             if name in self.env_kwargs and name not in self.tunable and value == self.env_kwargs[name]:
                 continue
@@ -77,8 +103,6 @@ class Task:
                 raise ValueError(
                     f"task {self.id}: {name}={value!r} is not allowed; allowed: {list(self.tunable[name])}"
                 )
-        module = importlib.import_module(self.env_module)
-        return module.parallel_env(**{**self.env_kwargs, **choices})
 
 
 COST_RULES = ("v0", "attempts")

@@ -577,7 +577,7 @@ class SegmentCuller:
         self.fan_half_angle = float(fan_half_angle)
         self.pad_neighbours = int(pad_neighbours)
         self.closed_stations = bool(closed_stations)
-        self._bin_scale = nb / (2.0 * math.pi)
+        self.bin_scale = nb / (2.0 * math.pi)  # heading (rad) -> heading bin
         self._table = _SegTable(a, b)
         self._ends = np.stack([a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]])  # (2, M) complex
         self._fan_lhs = {}  # ray angles -> (A, 2) [sin, -cos] rows (see fan_distances)
@@ -729,7 +729,7 @@ class SegmentCuller:
             table[s0:s1, :, :kk] = blk
         self.table = table
         self.counts = np.concatenate(counts, axis=0)  # (S, n_heading_bins)
-        self._counts_positive = bool(self.counts.all())  # every (station, bin) has candidates
+        self.counts_positive = bool(self.counts.all())  # every (station, bin) has candidates
 
     # -- runtime ------------------------------------------------------------
     @property
@@ -739,7 +739,7 @@ class SegmentCuller:
 
     def heading_bin(self, heading):
         """(C,) headings (radians) -> (C,) heading bin indices."""
-        return np.rint(np.asarray(heading, dtype=np.float64) * self._bin_scale).astype(np.intp) % self.n_heading_bins
+        return np.rint(np.asarray(heading, dtype=np.float64) * self.bin_scale).astype(np.intp) % self.n_heading_bins
 
     def candidates(self, station_index, heading):
         """station_index (C,) int in [0, S), heading (C,) radians -> (C, K) int, -1 padded.
@@ -803,9 +803,9 @@ class SegmentCuller:
         a = ang.shape[0]
         if c == 0 or a == 0:
             return np.full((c, a), max_range)
-        bins = np.rint(h * self._bin_scale).astype(np.intp) % self.n_heading_bins
+        bins = np.rint(h * self.bin_scale).astype(np.intp) % self.n_heading_bins
         count = self.counts[st, bins]
-        if not self._counts_positive and not count.all():
+        if not self.counts_positive and not count.all():
             # a fan without candidates: reduceat needs non-empty runs; the padded kernel copes
             dist, _ = _cast_core(o[:, 0], o[:, 1], *_fan_dirs(h, ang, c), self._table, max_range,
                                  self.table[st, bins], need_index=False)
@@ -851,7 +851,7 @@ class SegmentCuller:
         sin_a, neg_cos_a, ends = self.kernel_rays(ang)
         dist = np.empty((o.shape[0], ang.shape[0]))
         raycast_kernels.fan_distances_kernel(o[:, 0], o[:, 1], h, st, sin_a, neg_cos_a, ends, self.table, self.counts,
-                             self._bin_scale, self.n_heading_bins, max_range, _EPS_T, dist)
+                             self.bin_scale, self.n_heading_bins, max_range, _EPS_T, dist)
         return dist
 
 

@@ -56,7 +56,7 @@ class PhototaxisRenderer:
             p, h = sim.position[live], sim.heading[live]
             angles = h[:, None] + sensors.DISTANCE_ANGLES
             unit = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
-            reading = sim._distance_obs[live]
+            reading = sim.distance_obs[live]
             length = radius + sim.config.sensor_range * np.where(reading > 0, 1.0 - reading, 1.0)
             tips = p[:, None, :] + length[..., None] * unit
             colours = np.where((reading > 0).reshape(-1, 1), RAY_HIT, RAY_COLOUR)

@@ -188,14 +188,14 @@ class PhototaxisSimulation:
     def _sense(self) -> None:
         """Readings of the current state, cached for observe()."""
         c, r = self.config, self.spec.radius
-        self._distance_obs = sensors.distance_readings(self.position, self.heading, self.alive, r,
+        self.distance_obs = sensors.distance_readings(self.position, self.heading, self.alive, r,
                                                        self.layout, c.sensor_range)
         self._light_obs = sensors.light_readings(self.position, self.heading, self.layout.light, r)
 
     def observe(self) -> np.ndarray:
         """(n, 7) float32: 3 distance sensors (left, front, right), 4 light sensors (left to right)."""
         obs = np.empty((self.n, self.obs_size), np.float32)
-        obs[:, : sensors.N_DISTANCE] = self._distance_obs
+        obs[:, : sensors.N_DISTANCE] = self.distance_obs
         obs[:, sensors.N_DISTANCE :] = self._light_obs
         return obs
 

@@ -229,6 +229,12 @@ class RaceEnv(SimulationEnv):
     def _make_renderer(self) -> RaceRenderer:
         return RaceRenderer(self.sim.track, self.render_mode, fps=self.config.control_hz)
 
+    @property
+    def race_length(self) -> float:
+        """Metres of a whole race: ``max_laps`` laps of the track (for ``track="random"``, of
+        the track the last reset drew; ValueError before the first reset)."""
+        return self.sim.race_length
+
     def state(self) -> np.ndarray:
         """Global state: every car's x, y, heading, vx, vy and alive flag, (n * 6,) float32."""
         sim = self.sim

@@ -186,8 +186,8 @@ def progress(s_new, s_old, racing, net_distance, lap, car_steps, dt, length, lap
 @lru_cache(maxsize=32)
 def _edge_arrays(track: Track) -> tuple:
     """A track's centreline edges as the float arrays :func:`project_near_kernel` reads."""
-    a, dn, d = track._a, track._dn, track._d
-    along = np.stack([track.cumulative[:-1], track.edge_length, track._vertex_heading, track._heading_step])
+    a, d, dn, vertex_heading, heading_step = track.edge_tables()
+    along = np.stack([track.cumulative[:-1], track.edge_length, vertex_heading, heading_step])
     return (np.ascontiguousarray(a.real), np.ascontiguousarray(a.imag), np.ascontiguousarray(dn.real),
             np.ascontiguousarray(dn.imag), np.ascontiguousarray(d.real), np.ascontiguousarray(d.imag),
             *(np.ascontiguousarray(row) for row in along))
@@ -196,7 +196,7 @@ def _edge_arrays(track: Track) -> tuple:
 def project_near(track: Track, points: np.ndarray, hint: np.ndarray, window: int) -> TrackProjection:
     """``track.project_near(points, hint, window)``, by :func:`project_near_kernel` where the
     compiled kernels are on."""
-    n = len(track._a)
+    n = len(track.edge_length)
     if not compiled.enabled() or window < 1 or 2 * window + 1 >= n:
         return track.project_near(points, hint, window)
     k = len(points)
@@ -255,9 +255,9 @@ def torcs_observation(sensing, position, heading, velocity, edge, track_heading,
     (every car without ``rows``), or None where the rays' culling table has an empty (station,
     heading bin) (the numpy path handles those)."""
     station_of_edge, culler = sensing.tables(sensors.TORCS_RANGE)
-    if not culler._counts_positive:
+    if not culler.counts_positive:
         return None
-    first, stop = sensors._race_bounds(tuple(race_sizes))
+    first, stop = sensors.race_bounds(tuple(race_sizes))
     n = len(position)
     rows = np.arange(n) if rows is None else np.asarray(rows, dtype=np.intp)
     sin_a, neg_cos_a, ends = culler.kernel_rays(sensors.TRACK_RAY_ANGLES)
@@ -267,6 +267,6 @@ def torcs_observation(sensing, position, heading, velocity, edge, track_heading,
     out = np.empty((m, 60), np.float32)
     torcs_observation_kernel(position[:, 0], position[:, 1], heading, velocity[:, 0], velocity[:, 1],
                              station_of_edge[edge], track_heading, track_pos, gear, present, first, stop, rows,
-                             sin_a, neg_cos_a, ends, culler.table, culler.counts, culler._bin_scale,
+                             sin_a, neg_cos_a, ends, culler.table, culler.counts, culler.bin_scale,
                              culler.n_heading_bins, sensors.TORCS_RANGE, EPS_T, ranges, opponents, out)
     return out

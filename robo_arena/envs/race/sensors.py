@@ -118,7 +118,7 @@ def opponent_distances(
 
 
 @functools.lru_cache(maxsize=64)
-def _race_bounds(race_sizes: tuple) -> tuple[np.ndarray, np.ndarray]:
+def race_bounds(race_sizes: tuple) -> tuple[np.ndarray, np.ndarray]:
     """Per car, the first and one-past-last car index of its race (races stacked in order)."""
     sizes = np.asarray(race_sizes, dtype=np.int64)
     stop = np.cumsum(sizes)
@@ -140,7 +140,7 @@ def opponent_distances_by_race(
     if compiled.enabled():
         from robo_arena.envs.race import kernels
 
-        first, stop = _race_bounds(sizes)
+        first, stop = race_bounds(sizes)
         return kernels.opponent_distances(positions, headings, present, first, stop, rows)
     k = sizes[0]
     if all(size == k for size in sizes):

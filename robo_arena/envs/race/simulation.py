@@ -494,6 +494,17 @@ class RaceSimulation:
         return np.where(alive_before, reward, 0.0)
 
     # --------------------------------------------------------------- queries
+    @property
+    def race_length(self) -> float:
+        """Metres of a whole race: ``max_laps`` laps of the track (for ``track="random"``,
+        of the track the last reset drew; ValueError before the first)."""
+        track = self.track
+        if track is None:
+            if not isinstance(self.config.track, Track) and self.config.track == "random":
+                raise ValueError("race_length: track='random' draws its track at reset; reset first")
+            track = make_track(self.config.track)
+        return self.config.max_laps * track.length
+
     def wall_gap(self) -> np.ndarray:
         """(n,) metres between each car's side and the nearer wall (from the track position)."""
         half = 0.5 * self.track.width

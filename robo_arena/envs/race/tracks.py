@@ -333,6 +333,12 @@ class Track:
         setattr_("_vertex_heading", _readonly(vertex_heading))
         setattr_("_heading_step", _readonly(heading_step))
 
+    def edge_tables(self) -> tuple[np.ndarray, ...]:
+        """The flat per-edge tables the vectorised projections read (read-only arrays, one row
+        per edge): ``a`` the edge start points and ``d`` the edge vectors (complex), ``dn`` =
+        conj(d) / abs(d)**2, the heading at each vertex and its change to the next vertex."""
+        return self._a, self._d, self._dn, self._vertex_heading, self._heading_step
+
     @staticmethod
     def _check_walls(left: np.ndarray, right: np.ndarray, width: float) -> None:
         """Raise ValueError if a wall crosses itself or the other wall."""

@@ -30,7 +30,7 @@ FIRST_SEED = 70_000  # reset seeds of the evolution's epochs: apart from every t
 
 def genome_to_network(network, genome: np.ndarray, role: str, name: str) -> FrozenRecurrent:
     """The frozen-network form of one genome of ``Recurrent.seed004`` (its six weight blocks)."""
-    params = network._unpack(np.asarray(genome, float)[None])
+    params = network.from_genomes(np.asarray(genome, float)[None])
     return FrozenRecurrent(params.w_in.weights[0], params.w_in.bias[0, 0], params.w_hh[0],
                            params.w_out.weights[0], params.w_out.bias[0, 0], params.w_oo[0], role=role, name=name)
 

@@ -1,5 +1,6 @@
 """The harness: the monitor charges what happened, grids resume, executors agree, reports."""
 
+import csv
 import json
 import os
 import re
@@ -127,6 +128,10 @@ def test_tiny_grid_writes_the_report(tmp_path):
     assert "| 2/2 [0.34, 1.00] | 0 |" in bbr_row  # solved runs, Wilson interval, none censored
     export = json.loads((tmp_path / "marl_eval.json").read_text())
     assert set(export["race"]["race-clean-laps-v0[target=1]"]) == {"bbr", "random"}
+    with open(tmp_path / "runs.csv", newline="") as handle:  # the tidy CSV beside the report
+        rows = list(csv.DictReader(handle))
+    assert sorted((row["method"], int(row["seed"]), row["solved"]) for row in rows) == sorted(
+        (r["method"], r["seed"], str(r["solved"])) for r in results)
 
 
 def test_serial_and_dask_grids_agree(tmp_path):

@@ -41,7 +41,7 @@ from robo_arena.bench.tasks import check_budget, get_task
 from robo_arena.errors import UserError
 
 EXECUTORS = KINDS
-REPORT_FILES = ("report.md", "marl_eval.json")
+REPORT_FILES = ("report.md", "marl_eval.json", "runs.csv")
 WAIT_POLL_S = 0.5  # how often a grid looks whether runs claimed by other processes are done
 
 log = logging.getLogger(__name__)

@@ -9,7 +9,8 @@ fraction of runs still unsolved against the cost, one step line per method),
 censored runs marked apart), ``curves_<task>.png`` (cost against agent-steps,
 one line per run, beside the success measure: the best progress seen during training, or the
 scores of the evaluations for tasks judged by evaluation, with the target) and
-``marl_eval.json``. Race tasks that record seed 000 Table 4's figures get a second table
+``marl_eval.json`` and ``runs.csv`` (one row per run, every scalar field of its record:
+:func:`~robo_arena.bench.exports.write_runs_csv`). Race tasks that record seed 000 Table 4's figures get a second table
 (finishers, best car's time, distance left and damage); runs the monitor caught stepping an
 environment behind its back are listed by name.
 """
@@ -21,7 +22,7 @@ import re
 from collections import defaultdict
 from pathlib import Path
 
-from robo_arena.bench.exports import marl_eval_export
+from robo_arena.bench.exports import marl_eval_export, write_runs_csv
 from robo_arena.bench.grid import load_results
 from robo_arena.bench.stats import pairwise_tests, summarise
 
@@ -235,6 +236,7 @@ def write_report(results_dir) -> Path:
                   f"![cost per method]({box.name})", "",
                   f"![cost and success measure during training]({curves.name})", ""]
     (results_dir / "marl_eval.json").write_text(json.dumps(marl_eval_export(results), indent=1))
+    write_runs_csv(results, results_dir / "runs.csv")
     report = results_dir / "report.md"
     report.write_text("\n".join(lines))
     return report

@@ -13,6 +13,11 @@ Sub-commands so far:
   the committed grids and studies) it rebuilds each grid's report and the results page
   ``docs/results.md`` (``--page``) with the papers' findings.
 
+Status lines go through :mod:`logging` to stderr (``-v``: debug lines too, ``-q``: warnings and
+errors only); what a command produces (the list, a run's record, a report) is printed to stdout.
+``train`` and ``bench`` show a progress bar of the running run (agent-steps against the budget,
+cost so far) on a terminal, off with ``-q``; ``--tensorboard DIR`` logs each run's scalars there.
+
 Every argument is checked before any compute starts (:mod:`robo_arena.cli_args`: numbers,
 output paths and whether they can be written, task and method names, environment arguments).
 A user error (:class:`~robo_arena.errors.UserError`) prints one line ``robo-arena: error: ...``
@@ -24,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import sys
 import time
 from pathlib import Path
@@ -42,6 +48,21 @@ PLAYABLE = {
 }
 ENVIRONMENTS = tuple(PLAYABLE)
 CONTROLLERS = ("bbr", "random")
+
+log = logging.getLogger("robo_arena.cli")
+
+
+def _configure_logging(verbosity: int) -> None:
+    """The project's loggers (robo_arena, baselines) at INFO, DEBUG with ``-v``, WARNING with
+    ``-q``; other libraries' at WARNING."""
+    level = {-1: logging.WARNING, 0: logging.INFO}.get(verbosity, logging.DEBUG)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s" if verbosity <= 0 else "%(levelname)s %(name)s: %(message)s"))
+    for name in ("robo_arena", "baselines"):
+        logger = logging.getLogger(name)
+        logger.handlers = [handler]
+        logger.setLevel(level)
+        logger.propagate = False
 
 
 def _argument(text: str) -> tuple[str, object]:
@@ -121,7 +142,7 @@ def play(args) -> int:
         if step % args.frame_every == 0:
             frames.append(env.render())
         if step % 200 == 0:
-            print(f"  step {step:5d}: {len(env.agents)} agents active", flush=True)
+            log.info("  step %5d: %d agents active", step, len(env.agents))
     frames.append(env.render())
     env.close()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -133,7 +154,7 @@ def play(args) -> int:
     print(f"{args.env} with {args.controller}: {step} steps in {time.perf_counter() - started:.1f} s")
     for agent in env.possible_agents:
         print(f"  {agent}: {_outcome(final.get(agent, {}))}")
-    print(f"wrote {out} ({len(frames)} frames)")
+    log.info("wrote %s (%d frames)", out, len(frames))
     return 0
 
 
@@ -187,6 +208,7 @@ def bench(args) -> int:
     if args.scheduler is not None and args.executor != "dask":
         raise UserError(f"--scheduler {args.scheduler} needs --executor dask, not --executor {args.executor}")
     check_output_dir(args.out, "--out")
+    tensorboard = _tensorboard_dir(args)
     _check_methods(args.methods, args.tasks)
     specs = _checked_specs([
         RunSpec(task, method, seed, budget=args.budget, target=args.target)
@@ -196,24 +218,37 @@ def bench(args) -> int:
     ])
     check_results_dir(args.out)
     started = time.perf_counter()
-    results = run_grid(specs, args.out, executor=args.executor, n_workers=args.workers, scheduler=args.scheduler)
+    results = run_grid(specs, args.out, executor=args.executor, n_workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.quiet, tensorboard=tensorboard)
     store = RunStore(args.out)
     try:
         with store.exclusive():  # one grid at a time writes the report, from every record there
             report = write_report(args.out)
     finally:
         store.close()
-    print(f"{len(results)} runs in {args.out} ({time.perf_counter() - started:.0f} s); report: {report}")
+    log.info("%d runs in %s (%.0f s); report: %s", len(results), args.out, time.perf_counter() - started, report)
     print(report.read_text())
     return 0
+
+
+def _tensorboard_dir(args):
+    """``--tensorboard DIR``, checked (its libraries installed, a directory) before any run."""
+    if args.tensorboard is None:
+        return None
+    from robo_arena.bench.watchers import check_tensorboard
+
+    path = check_tensorboard(args.tensorboard)
+    check_output_dir(path, "--tensorboard")
+    return path
 
 
 def train(args) -> int:
     from robo_arena.bench.grid import RunSpec, run_one
 
+    tensorboard = _tensorboard_dir(args)
     _check_methods([args.method], [args.task])
     (spec,) = _checked_specs([RunSpec(args.task, args.method, args.seed, budget=args.budget, target=args.target)])
-    result = run_one(spec)
+    result = run_one(spec, progress=not args.quiet, tensorboard=tensorboard)
     curve = result.pop("curve")
     for key, value in result.items():
         print(f"{key:>14}: {value}")
@@ -234,15 +269,15 @@ def report(args) -> int:
         return 0
     grids = grid_folders(results)
     if not grids:
-        print(f"robo-arena report: no {RESULTS_FILE} in {results} nor in its grid folders "
-              f"({results}/published/<grid>/ or {results}/<grid>/)", file=sys.stderr)
+        log.error("robo-arena report: no %s in %s nor in its grid folders (%s/published/<grid>/ or %s/<grid>/)",
+                  RESULTS_FILE, results, results, results)
         return 2
     check_output_file(args.page, "--page", (".md",))
     for folder in grids:  # every grid's folder, then the page, was checked before any is written
         check_output_dir(folder, "results")
     for folder in grids:
-        print(f"report: {write_report(folder)}")
-    print(f"results page: {write_results_page(results, args.page)}")
+        log.info("report: %s", write_report(folder))
+    log.info("results page: %s", write_results_page(results, args.page))
     return 0
 
 
@@ -253,6 +288,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="show the full traceback (and its cause) of a user error instead of one line")
+    loudness = parser.add_mutually_exclusive_group()
+    loudness.add_argument("-v", "--verbose", action="store_const", const=1, dest="verbosity", default=0,
+                          help="log debug lines too")
+    loudness.add_argument("-q", "--quiet", action="store_const", const=-1, dest="verbosity",
+                          help="log warnings and errors only; no progress bars")
     commands = parser.add_subparsers(dest="command", required=True)
 
     listing = commands.add_parser("list", help="list the environments, tasks and methods (and which tasks each fits)")
@@ -276,6 +316,9 @@ def build_parser() -> argparse.ArgumentParser:
     training.add_argument("--budget", type=whole_number(1), default=None, help="agent-steps (default: the task's)")
     training.add_argument("--target", type=number(), default=None,
                           help="a smaller success target for quick runs")
+    training.add_argument("--tensorboard", default=None, metavar="DIR",
+                          help="log the run's scalars (agent-steps, cost, score) for TensorBoard in DIR "
+                               "(needs the tensorboard extra)")
     training.set_defaults(func=train)
 
     benching = commands.add_parser("bench", help="run a grid of methods x tasks x seeds and write the report")
@@ -294,6 +337,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="with --executor dask: an existing Dask scheduler, e.g. tls://host:8786 "
                                "(TLS from Dask's configuration; see docs/distributed.md)")
     benching.add_argument("--out", default="results", help="results directory (re-running skips finished runs)")
+    benching.add_argument("--tensorboard", default=None, metavar="DIR",
+                          help="log every run's scalars for TensorBoard in DIR/<task>/<method>/seed<k> "
+                               "(needs the tensorboard extra)")
     benching.set_defaults(func=bench)
 
     reporting = commands.add_parser("report", help="write the Markdown report of a results directory")
@@ -306,6 +352,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    args.quiet = args.verbosity < 0
+    _configure_logging(args.verbosity)
     try:
         return args.func(args)
     except UserError as error:

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robo_arena.bench.executors import KINDS, make_executor, n_workers_of
+from robo_arena.bench.executors import KINDS, SerialExecutor, make_executor, n_workers_of
 from robo_arena.bench.methods import check_method, make_method
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
 from robo_arena.bench.provenance import provenance, run_settings
@@ -86,13 +86,33 @@ class RunSpec:
             check_budget(self.budget)
 
 
-def run_one(spec: RunSpec) -> dict:
-    """Train one method on one task with one seed; return the result record."""
+def _watchers(spec: RunSpec, task, budget: int, progress: bool, tensorboard) -> list:
+    """The run's watchers (:mod:`robo_arena.bench.watchers`): its progress bar (``progress``)
+    and its TensorBoard scalars (``tensorboard``: the folder of every run's logs)."""
+    from robo_arena.bench import watchers
+
+    chosen = []
+    if progress:
+        chosen.append(watchers.ProgressBar(budget, f"{spec.method} seed {spec.seed}"))
+    if tensorboard is not None:
+        chosen.append(watchers.TensorBoardScalars(watchers.run_log_dir(tensorboard, task.id, spec.method, spec.seed)))
+    return chosen
+
+
+def run_one(spec: RunSpec, progress: bool = False, tensorboard: str | os.PathLike | None = None) -> dict:
+    """Train one method on one task with one seed; return the result record.
+
+    ``progress``: show a bar of the run (agent-steps against the budget, cost so far) on a
+    terminal; ``tensorboard``: a folder to log the run's scalars in (its own sub-folder
+    ``<task>/<method>/seed<k>``). Neither changes the result."""
     spec.check()
     task = spec.make_task()
     method = make_method(spec.method)
     settings = spec.settings(method)
     monitor = LearningCostMonitor(task, budget=spec.budget)
+    watchers = _watchers(spec, task, monitor.budget, progress, tensorboard)
+    for watcher in watchers:
+        monitor.watch(watcher)
     np.random.seed(spec.seed)  # for any library that still reads the global generator
     started = time.perf_counter()
     try:
@@ -100,6 +120,9 @@ def run_one(spec: RunSpec) -> dict:
         reason = "returned"  # the method stopped by itself before success or budget
     except TrainingStopped as stop:
         reason = stop.reason
+    finally:
+        for watcher in watchers:
+            watcher.close()
     record = monitor.summary()
     if record["bypassed"]:
         reason = "bypassed"
@@ -180,8 +203,9 @@ def _unique(specs: list[RunSpec]) -> dict[str, RunSpec]:
 class _Scheduler:
     """Claims runs one at a time as workers free up, records them, replaces a broken pool."""
 
-    def __init__(self, store: RunStore, cells: dict[str, RunSpec], make_pool, pool, bar):
+    def __init__(self, store: RunStore, cells: dict[str, RunSpec], make_pool, pool, bar, run=run_one):
         self.store, self.cells, self.make_pool, self.pool, self.bar = store, cells, make_pool, pool, bar
+        self.run_cell = run  # run_one, or run_one with its watchers' options
         self.queue = deque(cells)
         self.suspects: deque[str] = deque()  # lost with a dead worker once: rerun alone
         self.elsewhere: set[str] = set()  # claimed by another live process
@@ -189,7 +213,7 @@ class _Scheduler:
         self.lost = {}  # key -> times lost with a worker
 
     def _submit(self, key: str) -> None:
-        self.in_flight[self.pool.submit(run_one, self.cells[key])] = key
+        self.in_flight[self.pool.submit(self.run_cell, self.cells[key])] = key
 
     def _fill(self) -> None:
         if self.suspects and not self.in_flight and not self.queue:
@@ -306,13 +330,16 @@ def run_grid(
     n_workers: int | None = None,
     progress: bool = True,
     scheduler: str | None = None,
+    tensorboard: str | os.PathLike | None = None,
 ) -> list[dict]:
     """Run the cells of ``specs`` that are not finished yet; return the grid's records.
 
     ``executor``: "serial", "process", "dask" or an executor of your own; ``scheduler``: the
     address of an existing Dask scheduler (with ``executor="dask"``). Waits for the cells that
     concurrent grids on ``results_dir`` are running, so that on return every cell is finished
-    (or recorded failed, logged as an error).
+    (or recorded failed, logged as an error). ``progress``: a bar of the grid's runs on a
+    terminal and, with the serial executor, one of the running run (:func:`run_one`);
+    ``tensorboard``: the folder of every run's TensorBoard scalars.
     """
     for spec in specs:  # bad input fails here, not in a worker after other runs have started
         spec.check()
@@ -336,8 +363,10 @@ def run_grid(
             if progress:
                 from tqdm.auto import tqdm
 
-                bar = tqdm(total=len(todo), desc="grid", unit="run")
-            run = _Scheduler(store, todo, make_pool, pool, bar)
+                bar = tqdm(total=len(todo), desc="grid", unit="run", disable=None)  # off unless a terminal
+            run_bar = progress and isinstance(pool, SerialExecutor)  # a worker's bar would garble the grid's
+            cell = functools.partial(run_one, progress=run_bar, tensorboard=None if tensorboard is None else str(tensorboard))
+            run = _Scheduler(store, todo, make_pool, pool, bar, run=cell)
             try:
                 run.run()
             finally:

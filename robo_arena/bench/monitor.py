@@ -50,6 +50,10 @@ opponent's steps are not the learner's), ``env_steps``, ``wall_time`` and ``cpu_
 task published so far) charges ``task.cost`` as it always did and counts every agent's steps
 as ``agent_steps``; ``"attempts"`` charges ``attempts`` and counts the learner's agent-steps
 as ``agent_steps`` (and its budget).
+
+Watchers (:meth:`LearningCostMonitor.watch`) see the record as training goes: at each curve
+sample, after each evaluation and when training stops (:mod:`robo_arena.bench.watchers`: a
+progress bar and TensorBoard scalars). They only read it; what they do never changes a run.
 """
 
 from __future__ import annotations
@@ -213,6 +217,7 @@ class LearningCostMonitor:
         self._cpu_started = time.process_time()
         self._curve_every = curve_every
         self._next_sample = 0
+        self._watchers: list = []
         self._controller_source = None
         self._calls_seen = simulation_calls()  # every env call up to here is accounted for
         self.env_choices: dict = {}  # the tunable arguments of the method's latest environment
@@ -273,6 +278,17 @@ class LearningCostMonitor:
             raise TypeError(f"register_controller takes a zero-argument callable, got {source!r}")
         self._controller_source = source
 
+    def watch(self, watcher) -> None:
+        """Call ``watcher(record)`` (the :class:`CostRecord`, to read only) at each curve sample,
+        after each evaluation and once when training stops."""
+        if not callable(watcher):
+            raise TypeError(f"watch takes a callable of the record, got {watcher!r}")
+        self._watchers.append(watcher)
+
+    def _notify(self) -> None:
+        for watcher in self._watchers:
+            watcher(self.record)
+
     @property
     def stopped(self) -> bool:
         return self.record.stop_reason is not None
@@ -328,6 +344,7 @@ class LearningCostMonitor:
         record.evaluations.append((record.episodes, record.agent_steps, record.cost, score))
         record.best_progress = max(record.best_progress, score)
         record.wall_time = time.perf_counter() - self._started
+        self._notify()
         if score < self.task.target:
             return
         record.validation_score = score
@@ -388,6 +405,7 @@ class LearningCostMonitor:
         if record.agent_steps >= self._next_sample:
             record.curve.append((record.agent_steps, record.cost, record.best_progress))
             self._next_sample = record.agent_steps + self._curve_every
+            self._notify()
         if self.task.evaluation is None and record.best_progress >= self.task.target:
             self._succeed()
         elif record.agent_steps >= self.budget:
@@ -399,6 +417,7 @@ class LearningCostMonitor:
             self._settle_attempts()
         record.stop_reason = reason
         record.curve.append((record.agent_steps, record.cost, record.best_progress))
+        self._notify()
         raise TrainingStopped(reason)
 
     def summary(self) -> dict:

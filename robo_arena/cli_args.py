@@ -104,7 +104,8 @@ def check_output_file(path, option: str, suffixes: tuple[str, ...]) -> Path:
     if path.is_dir():
         raise UserError(f"{option} {path}: is a directory; allowed: a file ending in {', '.join(suffixes)}")
     if suffix == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
-        raise UserError(f"{option} {path}: writing .mp4 needs imageio's ffmpeg plugin "
-                        "(pip install imageio-ffmpeg); or write a .gif")
+        raise UserError(f"{option} {path}: writing .mp4 needs imageio's ffmpeg plugin, imageio-ffmpeg "
+                        "(the video extra: pip install 'robo-arena[video]', or pip install -e '.[video]' "
+                        "in a clone); or write a .gif")
     _writable_folder(path.parent if str(path.parent) else Path(os.curdir), option, str(path))
     return path

@@ -66,7 +66,17 @@ def test_play_mp4_needs_the_ffmpeg_plugin_before_the_episode(tmp_path, capsys, m
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "imageio_ffmpeg" else real(name, *a))
     monkeypatch.setattr(cli, "_make_env", lambda args: pytest.fail("the env was built before --out was checked"))
     assert main(["play", "race_v0", "--out", str(tmp_path / "race.mp4")]) == 2
-    assert "imageio-ffmpeg" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "imageio-ffmpeg" in err and "robo-arena[video]" in err and "race.mp4" in err
+
+
+def test_play_writes_an_mp4_with_the_video_extra(tmp_path, capsys):
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="the video extra is not installed")
+    out = tmp_path / "race.mp4"
+    assert main(["play", "race_v0", "--set", "n_cars=2", "--steps", "40", "--out", str(out)]) == 0
+    assert out.read_bytes()[4:8] == b"ftyp"  # an MP4 (ISO base media) file
+    frames = list(imageio_ffmpeg.read_frames(str(out)))
+    assert len(frames) - 1 == 12  # the metadata, then every 4th of 40 steps and the first and last
 
 
 @pytest.mark.parametrize("argv, named", [

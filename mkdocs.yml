@@ -8,6 +8,24 @@ site_dir: site
 strict: true
 theme:
   name: mkdocs
+plugins:
+  - search
+  # docs/reference.md: `::: module` blocks rendered from the docstrings (the dev extra installs it)
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: null  # the docstrings are prose with RST literals, no sections to parse
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            heading_level: 3
+            members_order: source
+            filters: ["!^_"]
+            show_signature_annotations: true
+            separate_signature: true
 markdown_extensions:
   - attr_list
   - toc:
@@ -48,4 +66,5 @@ nav:
   - Results: results.md
   - Performance: performance.md
   - API: api.md
+  - API reference: reference.md
   - Changelog: changelog.md

@@ -22,6 +22,8 @@ API_PAGE = ROOT / "docs" / "api.md"
 
 def test_site_builds_strict_without_warnings(tmp_path):
     pytest.importorskip("mkdocs", reason="mkdocs is not installed: pip install -e '.[dev]' to build the docs site")
+    pytest.importorskip("mkdocstrings_handlers.python",
+                        reason="mkdocstrings[python] is not installed: pip install -e '.[dev]' to build the docs site")
     site = tmp_path / "site"
     proc = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--config-file", str(MKDOCS_YML),
@@ -31,10 +33,17 @@ def test_site_builds_strict_without_warnings(tmp_path):
     log = proc.stdout + proc.stderr
     warnings = [line for line in log.splitlines() if line.startswith(("WARNING", "ERROR"))]
     assert proc.returncode == 0 and not warnings, f"mkdocs build --strict failed (rc {proc.returncode}):\n{log}"
-    for page in ("index.html", "api/index.html", "changelog/index.html", "envs/race/index.html",
+    for page in ("index.html", "api/index.html", "reference/index.html", "changelog/index.html", "envs/race/index.html",
                  "tasks/hunt-v0/index.html", "baselines/ppo/index.html"):
         assert (site / page).is_file(), f"{page} missing from the built site"
     assert (site / "envs" / "race_circuit.png").is_file(), "the environment pictures are not copied"
+    # the API reference is rendered from the docstrings themselves
+    reference = (site / "reference" / "index.html").read_text(encoding="utf-8")
+    for docstring_text in ("Counts the learning cost of one training run on one task",  # LearningCostMonitor
+                           "after each evaluation and once when training stops",  # LearningCostMonitor.watch
+                           "A tqdm bar of one run"):  # robo_arena.bench.watchers.ProgressBar
+        assert docstring_text in reference, f"{docstring_text!r} (a docstring) is not on the reference page"
+    assert "robo_arena.bench.grid.run_grid" in reference
 
 
 class _Unavailable(Exception):

@@ -121,7 +121,8 @@ class RoverEnv(SimulationEnv):
     >>> observations["rover_0"].shape
     (10,)
     >>> observations, rewards, terminations, truncations, infos = env.step({"rover_0": np.array([1.0, 1.0])})
-    >>> infos["rover_0"]["route"], infos["rover_0"]["beacon"]
+    >>> info = infos["rover_0"]
+    >>> info["route"], info["beacon"]
     (None, True)
 
     ## Version History

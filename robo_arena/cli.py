@@ -52,17 +52,26 @@ CONTROLLERS = ("bbr", "random")
 log = logging.getLogger("robo_arena.cli")
 
 
-def _configure_logging(verbosity: int) -> None:
-    """The project's loggers (robo_arena, baselines) at INFO, DEBUG with ``-v``, WARNING with
-    ``-q``; other libraries' at WARNING."""
+@contextlib.contextmanager
+def _logging(verbosity: int):
+    """For one command: the project's loggers (robo_arena, baselines) print to stderr at INFO,
+    DEBUG with ``-v``, WARNING with ``-q`` (other libraries' stay as they are); their previous
+    level and handlers come back afterwards, so calling :func:`main` from Python leaves the
+    caller's logging configuration alone."""
     level = {-1: logging.WARNING, 0: logging.INFO}.get(verbosity, logging.DEBUG)
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(message)s" if verbosity <= 0 else "%(levelname)s %(name)s: %(message)s"))
-    for name in ("robo_arena", "baselines"):
-        logger = logging.getLogger(name)
+    loggers = [logging.getLogger(name) for name in ("robo_arena", "baselines")]
+    saved = [(logger.level, logger.handlers[:]) for logger in loggers]
+    for logger in loggers:
         logger.handlers = [handler]
         logger.setLevel(level)
-        logger.propagate = False
+    try:
+        yield
+    finally:
+        for logger, (old_level, old_handlers) in zip(loggers, saved):
+            logger.setLevel(old_level)
+            logger.handlers = old_handlers
 
 
 def _argument(text: str) -> tuple[str, object]:
@@ -353,9 +362,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     args.quiet = args.verbosity < 0
-    _configure_logging(args.verbosity)
     try:
-        return args.func(args)
+        with _logging(args.verbosity):
+            return args.func(args)
     except UserError as error:
         if args.debug:
             raise

@@ -91,7 +91,8 @@ def test_cli_logs_status_to_stderr_and_quiet_keeps_warnings_only(tmp_path, capsy
     assert captured.err == "" and "car_1" in captured.out
     assert main(["-v", "play", "race_v0", "--set", "n_cars=2", "--steps", "20", "--out", str(out)]) == 0
     assert "INFO robo_arena.cli: wrote" in capsys.readouterr().err
-    assert logging.getLogger("robo_arena").level == logging.DEBUG
+    project = logging.getLogger("robo_arena")
+    assert project.level == logging.NOTSET and project.handlers == []  # main() leaves logging as it was
     with pytest.raises(SystemExit):
         main(["-v", "-q", "list"])
     assert "not allowed with argument" in capsys.readouterr().err

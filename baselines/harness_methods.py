@@ -97,12 +97,14 @@ class _Setup:
 class NeuroEvolutionMethod:
     """Generic loop: ask a population, race it k at a time in monitored envs, tell fitness."""
 
-    def __init__(self, name: str, setup: _Setup, make_algorithm, adapter, criteria: bool):
+    def __init__(self, name: str, setup: _Setup, make_algorithm, adapter, criteria: bool,
+                 generations: int | None = None):
         self.name = name
         self.setup = setup
         self._make_algorithm = make_algorithm
         self._adapter = adapter
         self._criteria = criteria
+        self.generations = generations  # None: until the monitor stops it; else return after that many
 
     def train(self, task, monitor, seed: int):
         setup = self.setup
@@ -113,7 +115,7 @@ class NeuroEvolutionMethod:
         env = monitor.make_env(
             n_cars=setup.cars_per_race, sensors=setup.sensors, action_type=setup.action_type, gearbox=setup.gearbox
         )
-        while True:  # until the monitor raises TrainingStopped
+        while self.generations is None or algorithm.generation < self.generations:
             genomes = algorithm.ask()
             distance = np.zeros(len(genomes))
             time = np.zeros(len(genomes))
@@ -179,6 +181,38 @@ def rankga_seed000(cars_per_race: int = 8, inputs: str = "unit") -> NeuroEvoluti
     name = "rankga-seed000" if cars_per_race == 8 else f"rankga-seed000-k{cars_per_race}"
     name += "" if inputs == "unit" else f"-{inputs}"
     return NeuroEvolutionMethod(name, setup, lambda n, rng: RankGA(n, rng), race_torcs_actions, criteria=True)
+
+
+# Seed 000 Table 3 prints the reach and the selective pressure as "R 5 0" and "K 3 5". The
+# extraction splits every value of that table after its first character and inserts characters
+# ("8 30" for 80, "1 .0" for 10 hidden neurons, "6 60" for 60 inputs) but drops none ("4 0" is
+# 40, "6 400" is 6400, "1 .0" keeps the crossover rate's point): read so, R = 50 and K = 35.
+# ``-decimal`` is the other reading, 5.0 and 3.5, that ``rankga-seed000`` runs.
+SEED000_PAPER = dict(reach=50.0, selective_pressure=35.0)
+SEED000_DECIMAL = dict(reach=5.0, selective_pressure=3.5)
+SEED000_GENERATIONS = 40  # Table 3: 40 generations of 80 individuals
+
+
+def _rankga_seed000_paper(name: str, reading: dict) -> NeuroEvolutionMethod:
+    from baselines.evolution.rankga import RankGAConfig
+
+    setup = _Setup("torcs", "continuous", "manual", (10,), 5, 8)
+    return NeuroEvolutionMethod(
+        name, setup, lambda n, rng: RankGA(n, rng, RankGAConfig(pop_size=80, n_generations=SEED000_GENERATIONS,
+                                                                crossover_rate=1.0, **reading)),
+        race_torcs_actions, criteria=True, generations=SEED000_GENERATIONS,
+    )
+
+
+def rankga_seed000_paper() -> NeuroEvolutionMethod:
+    """Seed 000's RankGA as Table 3 reads literally: 80 individuals, 40 generations, crossover
+    rate 1.0, R = 50, K = 35, 8 cars a race; it returns after the 40th generation."""
+    return _rankga_seed000_paper("rankga-seed000-paper", SEED000_PAPER)
+
+
+def rankga_seed000_paper_decimal() -> NeuroEvolutionMethod:
+    """``rankga-seed000-paper`` with Table 3's other reading, R = 5.0 and K = 3.5."""
+    return _rankga_seed000_paper("rankga-seed000-paper-decimal", SEED000_DECIMAL)
 
 
 def rankga_seed000_centred() -> NeuroEvolutionMethod:
@@ -308,38 +342,48 @@ class CoevolutionMethod:
     played against the other's hall of fame of depth ``hof_depth``) as a harness method on
     hunt-v0 / evade-v0. Every epoch either population plays is a monitored, charged epoch; the
     latest champion of the task's side (``task.extra["role"]``) is what the monitor evaluates
-    against the BBR opponent. Scaled to a laptop like ``ga-seed004``: populations of 20 (1 elite
-    x 19 mutants), 2 epochs a pairing."""
+    against the BBR opponent. ``coevolution-seed004`` is scaled to a laptop like ``ga-seed004``:
+    populations of 20 (1 elite x 19 mutants), 2 epochs a pairing; the ``-paper`` presets run
+    seed 004's 100 (5 elites x 19 mutants), 4 epochs and stop after ``generations``."""
 
-    name = "coevolution-seed004"
-
-    def __init__(self, population: int = 20, epochs: int = 2, hof_depth: int = 1):
+    def __init__(self, population: int = 20, epochs: int = 2, hof_depth: int = 1, generations: int | None = None,
+                 name: str = "coevolution-seed004"):
         self.population = population
         self.epochs = epochs
         self.hof_depth = hof_depth
+        self.generations = generations  # None: until the monitor stops it
+        self.name = name
 
-    def train(self, task, monitor, seed: int):
+    def coevolution(self, n_params: int, rng: np.random.Generator):
+        """The two seed 004 GAs at this method's scale: ``population // 20`` elites, each the
+        parent of an equal block of mutants, played against a hall of fame of ``hof_depth``."""
         from dataclasses import replace
 
-        from baselines.bbr.predator_prey import TeamPolicy
         from baselines.evolution import GAConfig
         from baselines.evolution.coevolution import Coevolution, CoevolutionConfig
         from baselines.evolution.ga import PRESETS
 
+        elites = max(1, self.population // 20)
+        ga = GAConfig(**{**PRESETS["seed004"], "pop_size": self.population, "n_elite": elites, "n_parents": elites})
+        config = CoevolutionConfig(hof_depth=self.hof_depth, ga_a=ga, ga_b=replace(ga))
+        if self.generations is not None:
+            config.n_generations = self.generations
+        return Coevolution(n_params, n_params, rng, config)
+
+    def train(self, task, monitor, seed: int):
+        from baselines.bbr.predator_prey import TeamPolicy
+
         role = task.extra.get("role", "predator")
         env = monitor.make_env()
         network = Recurrent.seed004(n_in=env.observation_space("predator_0").shape[0])
-        elites = max(1, self.population // 20)
-        ga = GAConfig(**{**PRESETS["seed004"], "pop_size": self.population, "n_elite": elites, "n_parents": elites})
         rng = np.random.default_rng(seed)
-        coevolution = Coevolution(network.n_params, network.n_params, rng,
-                                  CoevolutionConfig(hof_depth=self.hof_depth, ga_a=ga, ga_b=replace(ga)))
+        coevolution = self.coevolution(network.n_params, rng)
         hall_of_fame = coevolution.hof_a if role == "predator" else coevolution.hof_b
         monitor.register_controller(
             lambda: GenomeRobot(network, hall_of_fame[-1] if hall_of_fame else np.zeros(network.n_params))
         )
         epoch = 0
-        while True:
+        while self.generations is None or coevolution.generation < self.generations:
             results = []
             for genome_predator, genome_prey in coevolution.ask():
                 policy = TeamPolicy(GenomeRobot(network, genome_predator), GenomeRobot(network, genome_prey))
@@ -350,6 +394,23 @@ class CoevolutionMethod:
 
 def coevolution_seed004() -> CoevolutionMethod:
     return CoevolutionMethod()
+
+
+SEED004_GENERATIONS = 500
+
+
+def coevolution_seed004_paper() -> CoevolutionMethod:
+    """Seed 004's co-evolution as §4.1 and Listing 1 run it: populations of 100 (5 elites x 19
+    mutants), 4 epochs of 200 cycles a pairing (starts swapped), depth-1 hall of fame, 500
+    generations."""
+    return CoevolutionMethod(population=100, epochs=4, hof_depth=1, generations=SEED004_GENERATIONS,
+                             name="coevolution-seed004-paper")
+
+
+def coevolution_seed004_paper_d10() -> CoevolutionMethod:
+    """``coevolution-seed004-paper`` with seed 004's other tournament: the last 10 champions."""
+    return CoevolutionMethod(population=100, epochs=4, hof_depth=10, generations=SEED004_GENERATIONS,
+                             name="coevolution-seed004-paper-d10")
 
 
 class GenomeDriver:
@@ -384,13 +445,15 @@ class EpisodeGAMethod:
     ``len(options)`` episodes) is offered to the monitor's evaluations."""
 
     def __init__(self, name: str, preset: str, make_network, adapter, env_choices: dict, options=(None,),
-                 **overrides):
+                 generations: int | None = None, rescore: bool = True, **overrides):
         self.name = name
         self.preset = preset
         self.make_network = make_network
         self.adapter = adapter
         self.env_choices = env_choices
         self.options = tuple(options)
+        self.generations = generations  # None: until the monitor stops it; else return after that many
+        self.rescore = rescore  # False: offer the generation's best by its one score (the paper's "best")
         self.overrides = overrides
 
     def train(self, task, monitor, seed: int):
@@ -406,12 +469,15 @@ class EpisodeGAMethod:
             driver = GenomeDriver(network, genome, self.adapter)
             return sum(self._episode(env, driver, int(generator.integers(2**31)), option) for option in self.options)
 
-        while True:
+        while self.generations is None or algorithm.generation < self.generations:
             genomes = algorithm.ask()
             fitness = np.array([score(genome, rng) for genome in genomes])
             algorithm.tell(fitness)
-            offered["genome"] = rescored_elite(
-                genomes, fitness, lambda g: np.mean([score(g, rescore_rng) for _ in range(RESCORE_EPISODES)]))
+            if self.rescore:
+                offered["genome"] = rescored_elite(
+                    genomes, fitness, lambda g: np.mean([score(g, rescore_rng) for _ in range(RESCORE_EPISODES)]))
+            else:
+                offered["genome"] = np.array(genomes[int(np.argmax(fitness))], float)
 
     @staticmethod
     def _episode(env, driver: GenomeDriver, seed: int, options) -> float:
@@ -475,3 +541,71 @@ def ga_seed001_pnn() -> EpisodeGAMethod:
 
     return EpisodeGAMethod("ga-seed001-pnn", "seed001", PNN, _deviation,
                            env_choices=dict(action_type="angle", reward="fitness"))
+
+
+# Seed 001's PRESEL-INIT needs "a priori weight-sign initialization" (§2.2, §2.5); the paper does
+# not print its signs, so these are a designer's, chosen before any run as a Braitenberg vehicle
+# for the TRNN's genome (w_in[input, hidden] row-major, then w_hh[from, to], then w_out[hidden]):
+# hidden unit 0 turns left (output weight +: the deviation angle > 0 turns left), unit 1 right.
+# Left: an obstacle on the right or ahead excites it, one on the left inhibits it; the light on
+# the left or front-left excites it, on the front-right or right inhibits it. Right: the mirror
+# (an obstacle straight ahead inhibits it, so a blocked robot turns left, not both ways). Each
+# unit excites itself and inhibits the other (w_hh), so a turn, once begun, is kept.
+SEED001_DESIGNER_SIGNS = (
+    # w_in: inputs 0-2 distance (left, ahead, right), 3-6 light (left, front-left, front-right, right)
+    -1, +1,   # distance left: inhibits left, excites right
+    +1, -1,   # distance ahead
+    +1, -1,   # distance right
+    +1, -1,   # light left
+    +1, -1,   # light front-left
+    -1, +1,   # light front-right
+    -1, +1,   # light right
+    +1, -1,   # w_hh: from unit 0 (left) to 0, to 1
+    -1, +1,   # w_hh: from unit 1 (right) to 0, to 1
+    +1, -1,   # w_out: unit 0 turns left, unit 1 right
+)
+
+# Seed 001 §2.5 and §3 as literally as the text reads (docs/baselines/evolution.md, "Seed 001's
+# GA as the paper ran it"): 30 genotypes, 200 generations; every weight mutated by Eq. 1,
+# w += u R, with u the "fixed mutation rate of 50 %" and R ~ U[-0.25, 0.25] (PARTIAL); "the best
+# of them was selected in each generation": the best genotype is kept and the other 29 are its
+# mutants; the offered controller is the generation's best.
+SEED001_PAPER = dict(n_elite=1, selection="equal_share", n_parents=1, mutation="uniform", mutation_rate=1.0,
+                     mutation_u=0.5, mutation_scale=0.25)
+SEED001_GENERATIONS = 200
+
+
+def ga_seed001_trnn_paper() -> EpisodeGAMethod:
+    """Seed 001's best configuration, TRNN_PRESEL_MUTPAR: the designer's signs
+    (:data:`SEED001_DESIGNER_SIGNS`), strengths U[0, 2], held fixed (a strength stops at 0)."""
+    from baselines.controllers import TRNN
+
+    return EpisodeGAMethod("ga-seed001-trnn-paper", "seed001", TRNN, _deviation,
+                           env_choices=dict(action_type="angle", reward="fitness"),
+                           generations=SEED001_GENERATIONS, rescore=False, **SEED001_PAPER,
+                           init_mode="presel", init_high=2.0, presel_sign=SEED001_DESIGNER_SIGNS,
+                           presel_fixed=True)
+
+
+def ga_seed001_pnn_paper() -> EpisodeGAMethod:
+    """Seed 001's plastic PNN with its own mutation: "for PNN the mutation refers only to sign
+    changes" (§2.5): Eq. 1 acts on the sign genes alone (a sign flips when its gene crosses 0);
+    the Hebb-rule and rate genes keep their random initial values (RANDOM init, U[-2, 2])."""
+    from baselines.controllers import PNN
+
+    network = PNN()
+    return EpisodeGAMethod("ga-seed001-pnn-paper", "seed001", PNN, _deviation,
+                           env_choices=dict(action_type="angle", reward="fitness"),
+                           generations=SEED001_GENERATIONS, rescore=False, **SEED001_PAPER,
+                           mutable=(0, network.n_synapses))
+
+
+def ga_seed002_paper() -> EpisodeGAMethod:
+    """Seed 002's GA as its Table II gives it: ``ga-seed002`` with each action held 300 ms
+    (``control_step=0.3``, "Action Duration 300 ms") and 100 generations; the offered controller
+    is the generation's best."""
+    return EpisodeGAMethod(
+        "ga-seed002-paper", "seed002", lambda: FeedForward(10, (10, 10, 10), 2), _wheels,
+        env_choices=dict(sensors="front6", reward="fitness", control_step=0.3),
+        options=({"beacon": True}, {"beacon": False}), generations=100, rescore=False,
+    )

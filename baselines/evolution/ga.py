@@ -16,7 +16,11 @@ crossover; "equal_share": each of the
 then ``mutation`` acts per gene with probability ``mutation_rate``:
 "gaussian" w += N(0, mutation_scale); "uniform" w += u R, R ~ U[-mutation_scale,
 mutation_scale], u ~ U[0, 1] (or ``mutation_u`` if set) (seed 001 Eq. 1); "reset" w ~
-U[init_low, init_high] (seed 003). ``bounds`` clips every offspring gene when set.
+U[init_low, init_high] (seed 003). ``mutable = (start, stop)`` limits mutation to those genes
+(seed 001's PNN: "the mutation refers only to sign changes", its sign genes). ``bounds`` clips
+every offspring gene when set; ``presel_fixed`` (seed 001's PRESEL: a sign and a strength per
+synapse, the sign chosen a priori) clips each gene at 0 on its preselected sign's side, so a
+strength can shrink to 0 but a sign never changes.
 
 Sources: seed 001 Sec. 2.5 (Khepera navigation), seed 002 Sec. III.B (e-puck rover), seed 003
 Sec. 3.5 (KTH thesis, GA vs RL driving), seed 004 Sec. 4.1 and Listing 1 (predator-prey).
@@ -52,6 +56,8 @@ class GAConfig:
     bounds: tuple | None = (-1.0, 1.0)  # clip offspring genes, or None
     presel_sign: tuple | None = None    # init_mode "presel": a-priori sign per gene (+1/-1)
     presel_candidates: int = 100        # init_mode "presel" without a sign: candidates evaluated once
+    presel_fixed: bool = False          # init_mode "presel": signs held fixed (a strength never crosses 0)
+    mutable: tuple | None = None        # (start, stop): only genes [start, stop) mutate; None: all
 
 
 PRESETS = {
@@ -124,6 +130,11 @@ class GA(EvolutionStrategy):
         if c.presel_sign is not None and (len(c.presel_sign) != self.n_params
                                           or not np.isin(c.presel_sign, (-1, 1)).all()):
             raise ValueError(f"GAConfig.presel_sign must be {self.n_params} values of +1/-1")
+        if c.presel_fixed and (c.init_mode != "presel" or c.presel_sign is None):
+            raise ValueError("GAConfig.presel_fixed needs init_mode='presel' and a presel_sign to hold fixed")
+        if c.mutable is not None and (len(c.mutable) != 2 or not 0 <= c.mutable[0] < c.mutable[1] <= self.n_params):
+            raise ValueError(f"GAConfig.mutable must be (start, stop) with 0 <= start < stop <= {self.n_params}, "
+                             f"got {c.mutable!r}")
 
     def _random(self, n: int) -> np.ndarray:
         c = self.config
@@ -149,6 +160,8 @@ class GA(EvolutionStrategy):
         kids = self._mutate(kids)
         if c.bounds is not None:
             kids = np.clip(kids, c.bounds[0], c.bounds[1])
+        if c.presel_fixed:
+            kids = self.sign * np.maximum(self.sign * kids, 0.0)
         return np.concatenate([self.population[: c.n_elite], kids])
 
     def _select(self, n: int) -> np.ndarray:
@@ -172,6 +185,10 @@ class GA(EvolutionStrategy):
     def _mutate(self, x: np.ndarray) -> np.ndarray:
         c, rng = self.config, self.rng
         hit = rng.random(x.shape) < c.mutation_rate
+        if c.mutable is not None:
+            start, stop = c.mutable
+            hit[:, :start] = False
+            hit[:, stop:] = False
         if c.mutation == "gaussian":
             step = rng.normal(0.0, c.mutation_scale, size=x.shape)
         elif c.mutation == "uniform":

@@ -216,7 +216,8 @@ ROVER_ROUTE_V0 = Task(
     source="seed 002 (Mars rover: behaviour-based vs evolutionary e-puck), §II-III",
     env_module="robo_arena.rover_v0",
     env_kwargs=_frozen(dict(n_rovers=1, boxes="default", max_seconds=60.0)),
-    tunable=_frozen(dict(sensors=("all8", "front6"), reward=("fitness", "progress"))),
+    # control_step 0.3: seed 002's "Action Duration 300 ms" (Table II), for ga-seed002-paper
+    tunable=_frozen(dict(sensors=("all8", "front6"), reward=("fitness", "progress"), control_step=(0.064, 0.3))),
     cost="collisions_and_episodes",
     success="evaluation",
     target=1.0,

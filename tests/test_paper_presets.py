@@ -143,3 +143,16 @@ def test_the_new_ga_options_refuse_bad_values():
         GA(4, np.random.default_rng(0), GAConfig(presel_fixed=True))
     with pytest.raises(ValueError, match="mutable"):
         GA(4, np.random.default_rng(0), GAConfig(mutable=(2, 9)))
+
+
+def test_the_paper_ga_options_survive_a_checkpoint(tmp_path):
+    from baselines.evolution.base import load_checkpoint, save_checkpoint
+
+    method = make_method("ga-seed001-pnn-paper")
+    ga = _ga(method, method.make_network().n_params)
+    ga.tell(np.random.default_rng(6).random(len(ga.ask())))
+    save_checkpoint(tmp_path / "ga.npz", ga.state_dict())
+    restored = GA(ga.n_params, np.random.default_rng(99))
+    restored.load_state_dict(load_checkpoint(tmp_path / "ga.npz"))
+    assert restored.config.mutable == (0, 20)
+    np.testing.assert_array_equal(restored.ask(), ga.ask())

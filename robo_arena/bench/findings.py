@@ -602,6 +602,13 @@ SCALE: dict[str, tuple[str, str]] = {
         "10 seeds as seed 001 ran (5 for the two extra TRNN cells); 300,000 agent-steps, a quarter of the "
         "task's default (about 50 of seed 001's 200 generations), 2-4 minutes a GA run",
     ),
+    "phototaxis-v0-paper": (
+        "robo-arena bench --tasks phototaxis-v0 --methods ga-seed001-trnn-paper ga-seed001-pnn-paper --seeds 5 "
+        "--budget 1200000 --out results/published/phototaxis-v0-paper",
+        "seed 001's own budget (30 genotypes x 200 generations; the presets return after generation 200, the "
+        "agent-step budget never binds first); the runs that finished in one session on a shared 2-core "
+        "machine (a PNN run is about 22 CPU minutes; docs/baselines/evolution.md)",
+    ),
     "rover-route-v0": (
         "robo-arena bench --tasks rover-route-v0 --methods bbr ga-seed002 --seeds 10 --budget 300000 "
         "--executor process --workers 2 --out results/published/rover-route-v0",

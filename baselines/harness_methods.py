@@ -40,6 +40,15 @@ score the metres they drive to reach the pole car's start.
   hall of fame); every epoch of either population is charged, the task's side's latest
   champion is evaluated.
 
+* The ``-paper`` presets, each its paper's method as literally as the text allows and stopping
+  after the paper's generations (docs/baselines/evolution.md has their provenance tables):
+  ``ga-seed001-trnn-paper`` (the designer's fixed signs, Eq. 1 with u = 0.5 on every weight,
+  the best kept with 29 mutants), ``ga-seed001-pnn-paper`` (sign-only mutation),
+  ``ga-seed002-paper`` (300 ms actions), ``coevolution-seed004-paper`` and ``-paper-d10``
+  (populations of 100 = 5 elites x 19 mutants (+5), 4 epochs, 500 generations, depth 1 / 10),
+  ``rankga-seed000-paper`` (R = 50, K = 35, 40 generations) and ``-paper-decimal`` (R = 5.0,
+  K = 3.5). They offer the generation's best by its own score, not a re-scored elite.
+
 The controller the GA methods on tasks judged by evaluation (``ga-seed004*``, ``ga-seed002``,
 ``ga-seed001-*``) offer to the monitor is the current generation's elite, re-scored: after each
 generation its :data:`RESCORE_CANDIDATES` best genomes by their one (noisy) score each play

@@ -606,8 +606,9 @@ SCALE: dict[str, tuple[str, str]] = {
         "robo-arena bench --tasks phototaxis-v0 --methods ga-seed001-trnn-paper ga-seed001-pnn-paper --seeds 5 "
         "--budget 1200000 --out results/published/phototaxis-v0-paper",
         "seed 001's own budget (30 genotypes x 200 generations; the presets return after generation 200, the "
-        "agent-step budget never binds first); the runs that finished in one session on a shared 2-core "
-        "machine (a PNN run is about 22 CPU minutes; docs/baselines/evolution.md)",
+        "agent-step budget never binds first); so far the 3 runs that finished in one session on a shared "
+        "2-core machine (ga-seed001-trnn-paper seeds 0, 1, 3; seeds 2 and 4 and the PNN's 5 were stopped "
+        "unfinished; a PNN run is about 22 CPU minutes, docs/baselines/evolution.md)",
     ),
     "rover-route-v0": (
         "robo-arena bench --tasks rover-route-v0 --methods bbr ga-seed002 --seeds 10 --budget 300000 "

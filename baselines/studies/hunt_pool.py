@@ -39,7 +39,7 @@ def evolve(side: str, seed: int, snapshots: list[int], out: Path, population: in
     from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy
     from baselines.controllers import Recurrent
     from baselines.evolution import GA
-    from baselines.harness_methods import GenomeRobot, _play_pairing, rescored_elite
+    from baselines.harness_methods import GenomeRobot, play_pairing, rescored_elite
     from robo_arena import predator_prey_v0
 
     env = predator_prey_v0.parallel_env(arena="obstacles", max_cycles=200)
@@ -61,10 +61,10 @@ def evolve(side: str, seed: int, snapshots: list[int], out: Path, population: in
         genomes = algorithm.ask()
         fitness = np.zeros(len(genomes))
         for i, genome in enumerate(genomes):
-            fitness[i] = _play_pairing(env, pairing(genome), rng, epoch, epochs)[index]
+            fitness[i] = play_pairing(env, pairing(genome), rng, epoch, epochs)[index]
             epoch += epochs
         algorithm.tell(fitness)
-        elite = rescored_elite(genomes, fitness, lambda g: _play_pairing(env, pairing(g), rescore_rng, 0, 3)[index])
+        elite = rescored_elite(genomes, fitness, lambda g: play_pairing(env, pairing(g), rescore_rng, 0, 3)[index])
         print(f"{side} generation {generation}: best {fitness.max():.3f} mean {fitness.mean():.3f}", flush=True)
         if generation in snapshots:
             name = f"{side}-ga-s{seed}-g{generation:02d}"

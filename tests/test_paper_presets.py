@@ -126,7 +126,7 @@ def test_seed000_paper_reads_table3_and_stops_after_40_generations(monkeypatch, 
             raise AssertionError("the RankGA did not stop after 40 generations")
         return np.arange(len(group), dtype=float), np.ones(len(group))
 
-    monkeypatch.setattr(method, "_race", race)
+    monkeypatch.setattr(method, "race", race)
     task = get_task("race-cars-per-race-v0")
     method.train(task, LearningCostMonitor(task, budget=10**9), 0)
     assert sum(races) == 80 * (1 + 2 * 40)  # Table 3: 6 400 simulations (6 480 with the initial population)

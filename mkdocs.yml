@@ -31,6 +31,7 @@ nav:
       - phototaxis_v0: envs/phototaxis.md
   - Tasks:
       - race-clean-laps-v0: tasks/race-clean-laps-v0.md
+      - race-clean-laps-v1: tasks/race-clean-laps-v1.md
       - race-cars-per-race-v0: tasks/race-cars-per-race-v0.md
       - hunt-v0: tasks/hunt-v0.md
       - evade-v0: tasks/evade-v0.md

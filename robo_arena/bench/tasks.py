@@ -250,10 +250,67 @@ PHOTOTAXIS_V0 = Task(
     ),
 )
 
+# Seed 003's stall rule and time limit on race-clean-laps-v1 (docs/tasks/race-clean-laps-v1.md):
+# a car must hold 5 m/s, the mean pace that 100 laps of kth_circuit in the time limit need.
+KTH_STALL_SECONDS = 2.0  # s, the stall check's window
+KTH_STALL_DISTANCE = 10.0  # m along the centreline per window: 5 m/s
+KTH_LAP_STEPS = 1300  # control steps per lap of the time limit: 65 s (322.3 m at 4.96 m/s)
+KTH_CARS_A_GENERATION = 10  # seed 003's faster GA configuration (Table 4.2)
+KTH_GENERATIONS = 2_000  # the budget in seed 003's units: 2,000 generations x 10 cars = 20,000 cars
+KTH_STEPS_PER_CAR = 2_000  # agent-steps a car episode is budgeted (100 s; docs/tasks/race-clean-laps-v1.md)
+
+RACE_CLEAN_LAPS_V1 = Task(
+    id="race-clean-laps-v1",
+    description=(
+        "Seed 003's task as the paper sets it: the kinematic car on `kth_circuit` with 7 raw 8 m "
+        "lasers must drive 100 laps without touching a wall, during training; every car episode "
+        "that ends without them (crash, stall, time limit) is charged (the attempts rule)."
+    ),
+    source="seed 003 (KTH thesis: GA vs RL for autonomous driving), §3.1-3.5 and §4",
+    env_module="robo_arena.race_v0",
+    env_kwargs=_frozen(
+        dict(
+            dynamics="kinematic",
+            track="kth_circuit",
+            sensors="lasers7_raw",
+            laser_range=8.0,
+            crash="destroy",
+            car_collisions=False,  # "simultaneously sent along the track" (§3.3): cars do not meet
+            max_laps=100,
+            max_steps=100 * KTH_LAP_STEPS,
+            stall_distance=KTH_STALL_DISTANCE,
+            stall_seconds=KTH_STALL_SECONDS,
+            n_cars=KTH_CARS_A_GENERATION,
+            action_type="thresholds",
+        )
+    ),
+    tunable=_frozen(
+        dict(
+            n_cars=tuple(range(1, 17)),
+            action_type=("thresholds", "discrete"),  # seed 003's GA set (§3.5), its RL set (§3.4)
+            reward=("kth", "progress"),
+        )
+    ),
+    cost="cars_destroyed",
+    success="clean_laps",
+    target=100,
+    budget=KTH_GENERATIONS * KTH_CARS_A_GENERATION * KTH_STEPS_PER_CAR,
+    doc="docs/tasks/race-clean-laps-v1.md",
+    extra=_frozen(
+        dict(
+            reference=("seed 003 Table 4.2 (GA, 10 cars a generation): 819-6,559 cars, mean 3,005; "
+                       "Table 4.1 (PPO): mean 3,763 [2,934-7,054]"),
+            lap_steps=KTH_LAP_STEPS,
+        )
+    ),
+    cost_rule="attempts",
+)
+
 TASKS: Mapping[str, Task] = _frozen(
     {
         task.id: task
-        for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0)
+        for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0,
+                     RACE_CLEAN_LAPS_V1)
     }
 )
 
@@ -313,7 +370,7 @@ def get_task(task_id: str, **overrides) -> Task:
     env_kwargs = dict(task.env_kwargs)
     if "target" in overrides and task.success == "clean_laps":  # episodes long enough for the laps
         env_kwargs["max_laps"] = int(overrides["target"])
-        env_kwargs["max_steps"] = int(overrides["target"]) * 1200
+        env_kwargs["max_steps"] = int(overrides["target"]) * task.extra.get("lap_steps", 1200)
     suffix = ",".join(f"{k}={v:g}" for k, v in sorted(overrides.items()))
     import dataclasses
 

@@ -49,6 +49,21 @@ METHODS = {
               "CMA-ES (the cma package; sep-CMA above 1000 genes) on the task's GA controller"),
     "openai-es": ("baselines.es_methods:openai_es", ALL_ENVIRONMENTS,
                   "Salimans et al. 2017's OpenAI-ES on the task's GA controller"),
+    "ga-seed003-paper": ("baselines.ga_seed003_paper:ga_seed003_paper", RACE,
+                         "seed 003's GA as its text describes it (survival, one child x 10, U(0, 1) mutation)"),
+    **{
+        name: (f"baselines.ga_seed003_paper:ga_seed003_paper_{name.split('+')[1].replace('-', '_')}", RACE,
+               f"ga-seed003-paper with one deviation: {what}")
+        for name, what in (
+            ("ga-seed003-paper+distance", "parents by race distance"),
+            ("ga-seed003-paper+elite", "the two parents race again"),
+            ("ga-seed003-paper+crossover-each", "a crossover per child"),
+            ("ga-seed003-paper+uniform11", "mutation draws U(-1, 1)"),
+            ("ga-seed003-paper+fixed-p", "p = 0.05 fixed"),
+            ("ga-seed003-paper+literal-compare", "replace with probability 1 - p"),
+            ("ga-seed003-paper+bias", "bias units"),
+        )
+    },
     "ppo": ("baselines.ppo.harness:ppo", ALL_ENVIRONMENTS, "SB3 PPO with shared parameters (PPO_DEFAULTS)"),
     "ppo-batched": ("baselines.ppo.harness:ppo_batched", RACE, "ppo with 16 races side by side in one simulation"),
 }
@@ -80,6 +95,7 @@ TASKS_ONLY = {
     "ga-seed003": ("race-clean-laps-v0",),
     "ga-seed003-c5": ("race-clean-laps-v0",),
     "ppo-batched": ("race-clean-laps-v0",),
+    **{name: ("race-clean-laps-v1",) for name in METHODS if name.startswith("ga-seed003-paper")},
 }
 
 

@@ -141,7 +141,8 @@ def test_list_shows_the_tasks_each_method_fits(capsys):
     assert "  ga-seed003: race-clean-laps-v0\n" in out
     assert "  ga-seed001-pnn: phototaxis-v0\n" in out
     assert ("  bbr: race-clean-laps-v0, race-cars-per-race-v0, hunt-v0, evade-v0, rover-route-v0, "
-            "phototaxis-v0\n") in out
+            "phototaxis-v0, race-clean-laps-v1\n") in out
+    assert "  ga-seed003-paper+elite: race-clean-laps-v1\n" in out
 
 
 def test_registration_refuses_a_taken_or_bad_name_and_bad_environments():

@@ -37,8 +37,9 @@ if TYPE_CHECKING:
     from robo_arena.bench.methods import Method
 
 ENTRY_POINT_GROUP = "robo_arena.methods"
-NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9._-]*")
-"""What a method name may be: lower-case letters, digits, ``.``, ``_`` and ``-`` (names become
+NAME_PATTERN = re.compile(r"[a-z0-9][a-z0-9._+-]*")
+"""What a method name may be: lower-case letters, digits, ``.``, ``_``, ``-`` and ``+`` (an
+ablation's one deviation: ``ga-seed003-paper+elite``; names become
 parts of run records and report rows), starting with a letter or digit."""
 
 
@@ -102,7 +103,7 @@ class MethodRegistry:
         ``origin`` says who registers it (default: the entry point being loaded, or a direct call)."""
         if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
             raise UserError(f"method name {name!r} is not allowed; allowed: lower-case letters, digits, "
-                            "'.', '_' and '-', starting with a letter or digit")
+                            "'.', '_', '-' and '+', starting with a letter or digit")
         if not callable(factory):
             raise UserError(f"method {name!r}: factory {factory!r} is not callable; allowed: a callable "
                             "that takes no argument and returns the method")

@@ -159,4 +159,18 @@ def test_the_harness_run_races_ten_cars_and_breeds_from_the_two_longest_survivor
 def test_ga_seed003_paper_runs_through_the_harness():
     result = run_one(RunSpec("race-clean-laps-v1", "ga-seed003-paper", 0, budget=20_000, target=1))
     assert result["method"] == "ga-seed003-paper" and result["cost_rule"] == "attempts"
+    assert result["cost_name"] == "attempts"
     assert result["solved"] and result["cost"] == result["attempts"] >= 10  # not in the first generation
+
+
+def test_u01_initial_weights_would_freeze_every_car():
+    """Why the first generation is drawn from U(-1, 1): with U(0, 1) weights (the mutation's range)
+    and no bias, every output of the sigmoid network over non-negative laser distances is near 1,
+    i.e. turn left and decelerate, whatever the lasers read."""
+    network = paper.ga_seed003_paper().network()
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(0.0, 8.0, size=(50, 1, 7))
+    outputs, _ = network.act(network.from_genomes(rng.uniform(0.0, 1.0, size=(50, N))), obs)
+    assert outputs.min() > 0.99
+    outputs, _ = network.act(network.from_genomes(KthGA(N, rng).ask().repeat(5, axis=0)), obs)
+    assert (outputs < 0.2).any() and ((outputs > 0.2) & (outputs <= 0.6)).any()  # every command occurs

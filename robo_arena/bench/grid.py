@@ -47,6 +47,12 @@ WAIT_POLL_S = 0.5  # how often a grid looks whether runs claimed by other proces
 log = logging.getLogger(__name__)
 
 
+def cost_name(record: dict) -> str:
+    """What a result record's ``cost`` counts: ``"attempts"`` under the attempts rule, else the
+    task's counter (``cost_name``)."""
+    return "attempts" if record.get("cost_rule") == "attempts" else record.get("cost_name", "cost")
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One cell of a grid (plain data, so it travels to worker processes)."""
@@ -113,7 +119,7 @@ def run_one(spec: RunSpec) -> dict:
         "solved": record["solved"],
         "stop_reason": reason,
         "cost": cost,
-        "cost_name": task.cost,
+        "cost_name": "attempts" if task.cost_rule == "attempts" else task.cost,
         "env_steps": record["env_steps_at_success"] if record["solved"] else record["env_steps"],
         "agent_steps": record["agent_steps_at_success"] if record["solved"] else record["agent_steps"],
         "episodes": record["episodes"],

@@ -22,7 +22,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from robo_arena.bench.exports import marl_eval_export
-from robo_arena.bench.grid import load_results
+from robo_arena.bench.grid import cost_name as record_cost_name, load_results
 from robo_arena.bench.stats import pairwise_tests, summarise
 
 COLUMNS = (
@@ -213,7 +213,7 @@ def write_report(results_dir) -> Path:
         survival_figure(task, rows, survival)
         _boxplot(task, rows, box)
         _curves(task, task_results, curves)
-        cost_name = task_results[0].get("cost_name", "cost")
+        cost_name = record_cost_name(task_results[0])
         lines += [f"## {task}", "", f"Learning cost: {cost_name} until the run reached its target; a run that "
                   "spent its budget first is censored (its cost then is a lower bound) and is never averaged "
                   "as if solved.", ""]

@@ -18,7 +18,7 @@ import os
 from pathlib import Path
 
 from robo_arena.bench.findings import DECISION_RULES, FINDINGS, SCALE, VERDICTS, Data, Finding, Measurement
-from robo_arena.bench.grid import load_results
+from robo_arena.bench.grid import cost_name, load_results
 from robo_arena.bench.stats import summarise
 
 FIGURES = "results_figures"
@@ -67,7 +67,7 @@ def headline_table(root) -> str:
     ]
     for folder in grid_folders(root):
         results = load_results(folder)
-        budgets, cost_names = {}, {r["task"]: r["cost_name"].replace("_", " ") for r in results}
+        budgets, cost_names = {}, {r["task"]: cost_name(r).replace("_", " ") for r in results}
         for r in results:
             budgets.setdefault((r["task"], r["method"]), set()).add(r["budget"])
         for s in summarise(results):

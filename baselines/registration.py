@@ -66,6 +66,7 @@ METHODS = {
     },
     "ppo": ("baselines.ppo.harness:ppo", ALL_ENVIRONMENTS, "SB3 PPO with shared parameters (PPO_DEFAULTS)"),
     "ppo-batched": ("baselines.ppo.harness:ppo_batched", RACE, "ppo with 16 races side by side in one simulation"),
+    "ppo-kth": ("baselines.ppo.harness:ppo_kth", RACE, "ppo with seed 003's kth reward and discrete heads"),
 }
 
 
@@ -96,6 +97,7 @@ TASKS_ONLY = {
     "ga-seed003-c5": ("race-clean-laps-v0",),
     "ppo-batched": ("race-clean-laps-v0",),
     **{name: ("race-clean-laps-v1",) for name in METHODS if name.startswith("ga-seed003-paper")},
+    "ppo-kth": ("race-clean-laps-v1",),
 }
 
 

@@ -136,3 +136,19 @@ def test_a_stalled_car_is_truncated_in_2_s():
 def test_the_task_is_listed_with_its_paper_reference():
     reference = get_task(V1).extra["reference"]
     assert "819-6,559" in reference and "3,763" in reference
+
+
+def test_ppo_kth_trains_on_the_kth_reward_and_discrete_heads():
+    from robo_arena.bench.registry import make_method
+
+    method = make_method("ppo-kth")
+    assert method.settings()["choices"] == {"reward": "kth", "action_type": "discrete"}
+    assert "choices" not in make_method("ppo").settings()  # ppo's run-store keys are unchanged
+    task = get_task(V1)
+    monitor = LearningCostMonitor(task, budget=300)
+    try:
+        method.train(task, monitor, 0)
+    except TrainingStopped:
+        pass
+    assert monitor.env_choices["reward"] == "kth" and monitor.env_choices["action_type"] == "discrete"
+    assert monitor.summary()["agent_steps"] >= 300

@@ -27,9 +27,12 @@ class PPOMethod:
     """
 
     name = "ppo"
+    choice_overrides: dict = {}  # tunable environment arguments set over the defaults' (ppo-kth's reward)
 
     def settings(self) -> dict:
         """What decides a run besides the task and seed (the run store's key hashes it)."""
+        if self.choice_overrides:
+            return {"ppo_defaults": PPO_DEFAULTS, "choices": dict(self.choice_overrides)}
         return {"ppo_defaults": PPO_DEFAULTS}
 
     def train(self, task, monitor, seed: int):
@@ -41,6 +44,7 @@ class PPOMethod:
         env_name = task.env_module.rsplit(".", 1)[-1]
         defaults = PPO_DEFAULTS[env_name]
         choices = {key: value for key, value in defaults.env_kwargs.items() if key in task.tunable}
+        choices.update(self.choice_overrides)
         config = defaults.replace(seed=seed, total_timesteps=10**12, progress_bar=False)
         if defaults.role is not None and "role" in task.extra:  # e.g. evade-v0: the prey learns
             config = config.replace(role=task.extra["role"])
@@ -91,6 +95,18 @@ class PPOBatchedMethod:
 
 def ppo() -> PPOMethod:
     return PPOMethod()
+
+
+class PPOKthMethod(PPOMethod):
+    """``ppo`` with seed 003's RL set-up (§3.4): the ``kth`` reward (+1 a step, -5r within the
+    safe distance, -100r at a crash) on the two discrete heads, on race-clean-laps-v1."""
+
+    name = "ppo-kth"
+    choice_overrides = {"reward": "kth", "action_type": "discrete"}
+
+
+def ppo_kth() -> PPOKthMethod:
+    return PPOKthMethod()
 
 
 def ppo_batched() -> PPOBatchedMethod:

@@ -1,0 +1,69 @@
+"""ga-seed003-paper's cost on race-clean-laps-v1 beside seed 003's Table 4.2, in one figure.
+
+``python -m baselines.studies.kth_paper_comparison results/published/race-clean-laps-v1
+docs/tasks/race_clean_laps_v1_costs.png`` reads the grid's ``results.jsonl`` (every method in it)
+and draws each run's attempts (solved runs as dots, budget-censored ones as open triangles at
+their lower bound) on a log axis beside Table 4.2's ten runs of 10 cars a generation, and prints
+how many of each method's runs fall inside Table 4.2's range.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from robo_arena.bench.grid import load_results
+
+# seed 003, Table 4.2: cars destroyed to finish 100 laps, 10 cars each generation (tests 1-10)
+TABLE_4_2_TEN_CARS = (3869, 2409, 4499, 819, 6559, 1789, 1299, 939, 3229, 4639)
+
+
+def inside_table_range(cost: float) -> bool:
+    """Whether a cost lies within Table 4.2's 10-car range (819-6,559 cars)."""
+    return min(TABLE_4_2_TEN_CARS) <= cost <= max(TABLE_4_2_TEN_CARS)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 2:
+        print(__doc__)
+        return 2
+    folder, figure = Path(argv[0]), Path(argv[1])
+    results = [r for r in load_results(folder) if r.get("task") == "race-clean-laps-v1"]
+    methods = sorted({r["method"] for r in results}, key=lambda m: (m != "ga-seed003-paper", m))
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 0.9 + 0.45 * (len(methods) + 1)))
+    rng = np.random.default_rng(0)
+    labels = ["seed 003 Table 4.2 (10 cars a generation)"]
+    ax.scatter(TABLE_4_2_TEN_CARS, np.zeros(10) + rng.uniform(-0.12, 0.12, 10), color="black", s=18)
+    for row, method in enumerate(methods, start=1):
+        runs = [r for r in results if r["method"] == method]
+        solved = [r["cost"] for r in runs if r["solved"]]
+        censored = [r["cost"] for r in runs if not r["solved"]]
+        jitter = rng.uniform(-0.12, 0.12, len(runs))
+        ax.scatter(solved, row + jitter[: len(solved)], s=18)
+        if censored:
+            ax.scatter(censored, row + jitter[len(solved):], marker=">", facecolors="none", edgecolors="red", s=30)
+        inside = sum(inside_table_range(c) for c in solved)
+        labels.append(f"{method} ({len(solved)}/{len(runs)} solved)")
+        print(f"{method}: {len(runs)} runs, {len(solved)} solved, {inside} inside 819-6,559; attempts "
+              f"{sorted(int(c) for c in solved)}" + (f", censored at {sorted(int(c) for c in censored)}" if censored else ""))
+    ax.axvspan(min(TABLE_4_2_TEN_CARS), max(TABLE_4_2_TEN_CARS), color="grey", alpha=0.15)
+    ax.set_xscale("log")
+    ax.set_yticks(range(len(labels)), labels, fontsize=8)
+    ax.set_xlabel("cars charged until 100 clean laps (grey: Table 4.2's range)")
+    ax.invert_yaxis()
+    fig.tight_layout()
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figure, dpi=110)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,25 @@
+"""The race-clean-laps-v1 studies: random networks' lap rate, and the grid beside Table 4.2."""
+
+from __future__ import annotations
+
+import json
+
+from baselines.studies import kth_paper_comparison, kth_random_networks
+
+
+def test_lap_rate_races_the_networks_it_is_asked_for():
+    row = kth_random_networks.lap_rate(10, max_speed=15.0, laps=1, seed=0)
+    assert row["networks"] == 10 and 0 <= row["lapped"] <= row["first_lap"] <= 10
+    assert row["ci"][0] <= row["rate"] <= row["ci"][1]
+
+
+def test_the_comparison_counts_runs_inside_table_4_2s_range(tmp_path, capsys):
+    assert kth_paper_comparison.inside_table_range(819) and kth_paper_comparison.inside_table_range(6559)
+    assert not kth_paper_comparison.inside_table_range(33) and not kth_paper_comparison.inside_table_range(7000)
+    records = [dict(task="race-clean-laps-v1", method="ga-seed003-paper", seed=seed, solved=solved, cost=cost,
+                    budget=40_000_000, env_steps=1, agent_steps=1, wall_time=1.0, curve=[])
+               for seed, (solved, cost) in enumerate([(True, 33), (True, 900), (False, 20_000)])]
+    (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    assert kth_paper_comparison.main([str(tmp_path), str(tmp_path / "costs.png")]) == 0
+    assert "3 runs, 2 solved, 1 inside 819-6,559" in capsys.readouterr().out
+    assert (tmp_path / "costs.png").stat().st_size > 0

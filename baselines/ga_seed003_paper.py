@@ -5,7 +5,9 @@ A generation is one race of k = 10 cars (``n_cars=10``, ghost cars, the task's `
 actions): every car drives seed 003's 7-64-64-2 sigmoid network without bias units over the 7
 raw laser distances, and the race runs until every car is out (crashed, stalled by the task's
 stall rule, or at the time limit): "when all the cars get destroyed, it starts a new
-generation" (§3.3). A car's survival is the number of control steps it stayed on the track
+generation" (§3.3); the run ends (censored) after the task's budget in generations
+(``task.extra["generations"]``: 2,000 on race-clean-laps-v1) if the monitor has not stopped it
+by then. A car's survival is the number of control steps it stayed on the track
 (Unity's frames: the paper's update runs once a frame); the two longest survivors are the
 parents of :class:`baselines.evolution.kth_ga.KthGA` (ties: the car further along its race,
 then the lower slot).
@@ -84,7 +86,8 @@ class PaperGAMethod:
         rng = np.random.default_rng(seed)
         algorithm = KthGA(network.n_params, rng, setup.ga)
         env = monitor.make_env(n_cars=setup.ga.cars, action_type="thresholds")
-        while True:  # until the monitor raises TrainingStopped
+        generations = task.extra.get("generations")  # the task's budget in generations, if it has one
+        while generations is None or algorithm.generation < generations:  # or the monitor stops it
             genomes = algorithm.ask()
             survival, distance, laps = race_generation(env, network, genomes, int(rng.integers(2**31)))
             self.history.append(dict(survival=survival, distance=distance, laps=laps, p=algorithm.p))

@@ -174,3 +174,16 @@ def test_u01_initial_weights_would_freeze_every_car():
     assert outputs.min() > 0.99
     outputs, _ = network.act(network.from_genomes(KthGA(N, rng).ask().repeat(5, axis=0)), obs)
     assert (outputs < 0.2).any() and ((outputs > 0.2) & (outputs <= 0.6)).any()  # every command occurs
+
+
+def test_the_run_ends_censored_after_the_tasks_generations():
+    import dataclasses
+
+    task = get_task("race-clean-laps-v1")
+    assert task.extra["generations"] == 2_000  # 2,000 generations x 10 cars: the budget in the paper's units
+    short = dataclasses.replace(task, extra={**task.extra, "generations": 3})
+    monitor = LearningCostMonitor(short)
+    method = paper.ga_seed003_paper()
+    method.train(short, monitor, 2)  # returns by itself: seed 2 laps in none of its first 3 generations
+    record = monitor.summary()
+    assert len(method.history) == 3 and not record["solved"] and record["attempts"] == 30

@@ -301,6 +301,7 @@ RACE_CLEAN_LAPS_V1 = Task(
             reference=("seed 003 Table 4.2 (GA, 10 cars a generation): 819-6,559 cars, mean 3,005; "
                        "Table 4.1 (PPO): mean 3,763 [2,934-7,054]"),
             lap_steps=KTH_LAP_STEPS,
+            generations=KTH_GENERATIONS,  # the budget in the paper's units: a GA stops after them
         )
     ),
     cost_rule="attempts",

@@ -675,15 +675,15 @@ SCALE: dict[str, tuple[str, str]] = {
     ),
     "race-clean-laps-v1": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper --seeds 10 "
-        "--out results/published/race-clean-laps-v1",
+        "--executor process --workers 2 --out results/published/race-clean-laps-v1",
         "the task itself (100 clean laps, the default budget of 2,000 generations x 10 cars = 40,000,000 "
         "agent-steps), one run at a time beside other jobs; the seeds that finished before the session ended "
         "(re-running the command adds the rest; no finding rests on it)",
     ),
     "race-clean-laps-v1-ablations": (
-        "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper+distance ga-seed003-paper+elite "
-        "ga-seed003-paper+crossover-each ga-seed003-paper+uniform11 ga-seed003-paper+fixed-p "
-        "ga-seed003-paper+literal-compare ga-seed003-paper+bias --seeds 3 "
+        "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper+uniform11 ga-seed003-paper+bias "
+        "ga-seed003-paper+elite ga-seed003-paper+distance ga-seed003-paper+fixed-p "
+        "ga-seed003-paper+crossover-each ga-seed003-paper+literal-compare --seeds 3 "
         "--out results/published/race-clean-laps-v1-ablations",
         "ga-seed003-paper's one-deviation ablations on the task itself, 3 seeds each, one run at a time beside "
         "other jobs; the runs that finished before the session ended (no finding rests on it)",

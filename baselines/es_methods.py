@@ -13,7 +13,9 @@ fitness are the GA's (:data:`TASK_RECIPES` names the GA of each task):
 * hunt-v0 / evade-v0: ``ga-seed004``'s recurrent network and epochs against the BBR opponent
   (:class:`ESHuntMethod`);
 * rover-route-v0, phototaxis-v0: ``ga-seed002``'s MLP, ``ga-seed001-trnn``'s TRNN, their
-  episodes and fitness (:class:`ESEpisodeMethod`).
+  episodes and fitness (:class:`ESEpisodeMethod`);
+* race-clean-laps-v1: ``ga-seed003-paper``'s network, races of 10 and survival fitness
+  (:class:`ESKthMethod`).
 
 Where the monitor evaluates a controller (every task but the race), it is the distribution mean
 (``algorithm.center``), the genome an ES proposes, not the best sample.
@@ -46,6 +48,7 @@ OPENAI_ES_POPULATION = 40
 OPENAI_ES_SIGMA = 0.1  # x the GA's initial spread
 OPENAI_ES_LEARNING_RATE = 0.05  # x the GA's initial spread
 CMAES_SIGMA0 = 0.5  # x the GA's initial spread
+TIEBREAK_METRES_PER_STEP = 1e6  # race-clean-laps-v1: 100 laps (32 km) weigh less than one step of survival
 
 
 @dataclass(frozen=True)
@@ -79,6 +82,8 @@ TASK_RECIPES = {
     "evade-v0": Recipe("ga_seed004", _uniform("seed004")),
     "rover-route-v0": Recipe("ga_seed002", _uniform("seed002")),
     "phototaxis-v0": Recipe("ga_seed001_trnn", _uniform("seed001")),
+    # ga-seed003-paper's first generation: U(-1, 1) (baselines.evolution.kth_ga.KthGAConfig)
+    "race-clean-laps-v1": Recipe("ga_seed003_paper", ("uniform", -1.0, 1.0), group=10),
 }
 """Task id -> its recipe; the tasks ``cmaes`` and ``openai-es`` are registered for."""
 
@@ -155,6 +160,33 @@ class ESHuntMethod(hm.HuntGAMethod):
             algorithm.tell(fitness)
 
 
+class ESKthMethod:
+    """``ga-seed003-paper``'s races with an ES: samples race 10 at a time on race-clean-laps-v1
+    (the bias-free 7-64-64-2 network, ``thresholds`` actions) and score their survival, the
+    control steps each stayed on the track (race distance breaks ties: :data:`TIEBREAK_METRES_PER_STEP`)."""
+
+    def __init__(self, name: str, algorithm):
+        self.name = name
+        self.make_algorithm = algorithm
+
+    def train(self, task, monitor, seed: int):
+        from baselines.ga_seed003_paper import PAPER, PaperGAMethod, race_generation
+
+        network = PaperGAMethod(PAPER).network()
+        rng = np.random.default_rng(seed)
+        algorithm = self.make_algorithm(network.n_params, rng)
+        cars = PAPER.ga.cars
+        env = monitor.make_env(n_cars=cars, action_type="thresholds")
+        while True:  # until the monitor raises TrainingStopped
+            genomes = algorithm.ask()
+            fitness = np.zeros(len(genomes))
+            for start in range(0, len(genomes), cars):
+                survival, distance, _ = race_generation(env, network, genomes[start:start + cars],
+                                                        int(rng.integers(2**31)))
+                fitness[start:start + cars] = survival + distance / TIEBREAK_METRES_PER_STEP
+            algorithm.tell(fitness)
+
+
 class ESMethod:
     """``cmaes`` or ``openai-es`` on any task of :data:`TASK_RECIPES`: builds the task's GA
     method around the ES and trains it."""
@@ -179,11 +211,13 @@ class ESMethod:
             raise UserError(f"method {self.name!r}: task {task.id!r} has no ES recipe; allowed: "
                             f"{', '.join(TASK_RECIPES)}")
         recipe = TASK_RECIPES[task_id]
-        ga = getattr(hm, recipe.ga)()
 
         def algorithm(n_params, rng):
             return make_algorithm(self.kind, recipe, n_params, rng)
 
+        if recipe.ga == "ga_seed003_paper":
+            return ESKthMethod(self.name, algorithm)
+        ga = getattr(hm, recipe.ga)()
         if isinstance(ga, hm.EpisodeGAMethod):
             return ESEpisodeMethod(self.name, ga, algorithm)
         if isinstance(ga, hm.HuntGAMethod):

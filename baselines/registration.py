@@ -89,7 +89,8 @@ class LazyFactory:
 # 2), and the monitor's race batch of ppo-batched serves clean-laps tasks only.
 # The evolution strategies run the task's own GA method around them: on the tasks that have one
 # (baselines.es_methods.TASK_RECIPES).
-ES_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0", "hunt-v0", "evade-v0", "rover-route-v0", "phototaxis-v0")
+ES_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0", "hunt-v0", "evade-v0", "rover-route-v0", "phototaxis-v0",
+            "race-clean-laps-v1")
 TASKS_ONLY = {
     "cmaes": ES_TASKS,
     "openai-es": ES_TASKS,

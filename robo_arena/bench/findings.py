@@ -676,17 +676,19 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-clean-laps-v1": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper --seeds 10 "
         "--executor process --workers 2 --out results/published/race-clean-laps-v1",
-        "the task itself (100 clean laps, the default budget of 2,000 generations x 10 cars = 40,000,000 "
-        "agent-steps), one run at a time beside other jobs; the seeds that finished before the session ended "
-        "(re-running the command adds the rest; no finding rests on it)",
+        "the task itself (100 clean laps within its budget of 2,000 generations x 10 cars, 20,000 cars; the "
+        "harness's limit of 40,000,000 agent-steps is never reached), two runs at a time beside other jobs, "
+        "8-11 minutes a run; the seeds that finished before the session ended (re-running the command adds "
+        "the rest; no finding rests on it)",
     ),
     "race-clean-laps-v1-ablations": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper+uniform11 ga-seed003-paper+bias "
         "ga-seed003-paper+elite ga-seed003-paper+distance ga-seed003-paper+fixed-p "
         "ga-seed003-paper+crossover-each ga-seed003-paper+literal-compare --seeds 3 "
         "--out results/published/race-clean-laps-v1-ablations",
-        "ga-seed003-paper's one-deviation ablations on the task itself, 3 seeds each, one run at a time beside "
-        "other jobs; the runs that finished before the session ended (no finding rests on it)",
+        "ga-seed003-paper's one-deviation ablations on the task itself, up to 3 seeds each, 8-13 minutes a run "
+        "beside other jobs; the runs that finished before the session ended (+uniform11 x 3, +elite x 2, "
+        "+bias x 2; re-running the command adds the rest; no finding rests on it)",
     ),
 }
 

@@ -377,6 +377,23 @@ SCALE: dict[str, tuple[str, str]] = {
         "5 seeds per condition of 100 generations of 10 cars (1,000 cars; seed 003's GA needed about 3,000 "
         "for 100 laps of its track), 1-5 minutes a run",
     ),
+    "race-clean-laps-v1": (
+        "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper --seeds 10 "
+        "--executor process --workers 2 --out results/published/race-clean-laps-v1",
+        "the task itself (100 clean laps within its budget of 2,000 generations x 10 cars, 20,000 cars; the "
+        "harness's limit of 40,000,000 agent-steps is never reached), two runs at a time beside other jobs, "
+        "8-11 minutes a run; the seeds that finished before the session ended (re-running the command adds "
+        "the rest; no finding rests on it)",
+    ),
+    "race-clean-laps-v1-ablations": (
+        "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper+uniform11 ga-seed003-paper+bias "
+        "ga-seed003-paper+elite ga-seed003-paper+distance ga-seed003-paper+fixed-p "
+        "ga-seed003-paper+crossover-each ga-seed003-paper+literal-compare --seeds 3 "
+        "--out results/published/race-clean-laps-v1-ablations",
+        "ga-seed003-paper's one-deviation ablations on the task itself, up to 3 seeds each, 8-13 minutes a run "
+        "beside other jobs; the runs that finished before the session ended (+uniform11 x 3, +elite x 2, "
+        "+bias x 2; re-running the command adds the rest; no finding rests on it)",
+    ),
 }
 
 # How our conditions differ from the papers' (physics, budget, target), per finding.

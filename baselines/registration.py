@@ -51,6 +51,9 @@ METHODS = {
                   "Salimans et al. 2017's OpenAI-ES on the task's GA controller"),
     "ppo": ("baselines.ppo.harness:ppo", ALL_ENVIRONMENTS, "SB3 PPO with shared parameters (PPO_DEFAULTS)"),
     "ppo-batched": ("baselines.ppo.harness:ppo_batched", RACE, "ppo with 16 races side by side in one simulation"),
+    "sac": ("baselines.offpolicy.harness:sac", RACE, "SB3 SAC with shared parameters, continuous actions (SB3 defaults)"),
+    "td3": ("baselines.offpolicy.harness:td3", RACE, "SB3 TD3 with shared parameters, continuous actions (SB3 defaults)"),
+    "dqn": ("baselines.offpolicy.harness:dqn", RACE, "SB3 DQN with shared parameters, the 3 x 3 discrete actions"),
 }
 
 
@@ -73,6 +76,9 @@ class LazyFactory:
 # 2), and the monitor's race batch of ppo-batched serves clean-laps tasks only.
 # The evolution strategies run the task's own GA method around them: on the tasks that have one
 # (baselines.es_methods.TASK_RECIPES).
+# The off-policy methods choose their action type (continuous or discrete): the race tasks that
+# leave it to the method.
+OFFPOLICY_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0")
 ES_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0", "hunt-v0", "evade-v0", "rover-route-v0", "phototaxis-v0")
 TASKS_ONLY = {
     "cmaes": ES_TASKS,
@@ -80,6 +86,7 @@ TASKS_ONLY = {
     "ga-seed003": ("race-clean-laps-v0",),
     "ga-seed003-c5": ("race-clean-laps-v0",),
     "ppo-batched": ("race-clean-laps-v0",),
+    **{name: OFFPOLICY_TASKS for name in ("sac", "td3", "dqn")},
 }
 
 

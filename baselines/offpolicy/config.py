@@ -10,11 +10,14 @@ constructors), with three named exceptions that SB3 leaves to the user:
   ``total_timesteps`` given to ``learn()``; the harness stops training by the monitor, not by
   ``total_timesteps``, so the decay is over a fixed ``exploration_steps`` = 100,000 slot-steps
   (0.1 of the 1,000,000 agent-steps the published race grids run).
-* The race's layout and the environment choices are PPO's (``PPO_DEFAULTS["race_v0"]``): 2 copies
-  of 8 ghost cars (16 slots of one shared policy), lasers7 sensors where the task lets a method
-  choose them, the ``progress`` reward; continuous actions for SAC and TD3, the 3 x 3 discrete
-  actions (as one ``Discrete(9)``) for DQN. SB3's ``train_freq`` and ``gradient_steps`` count
-  VecEnv steps, so SAC and TD3 make one gradient step per step of all 16 slots, DQN one every 4.
+* The layout: 16 copies of one car (16 slots of one shared policy), so no slot ever waits for
+  its race's last car (with PPO's 2 copies of 8 cars a car that keeps driving holds 7 waiting
+  slots, and SB3's gradient step per VecEnv step is then paid for by a few real transitions).
+  The environment choices are PPO's (``PPO_DEFAULTS["race_v0"]``) where the task lets a method
+  make them: lasers7 sensors, the ``progress`` reward; continuous actions for SAC and TD3, the
+  3 x 3 discrete actions (as one ``Discrete(9)``) for DQN. SB3's ``train_freq`` and
+  ``gradient_steps`` count VecEnv steps, so SAC and TD3 make one gradient step per 16
+  agent-steps, DQN one per 64.
 """
 
 from __future__ import annotations

@@ -111,7 +111,7 @@ def test_a_run_with_waiting_slots_never_stores_a_waiting_row():
             live_rows.append(int(venv.venv.step_live.sum()))
             return True
 
-    model = MaskedDQN("MlpPolicy", venv, seed=0, device="cpu", **config.sb3_kwargs())
+    model = MaskedDQN("MlpPolicy", venv, seed=0, device="cpu", **config.sb3_kwargs(16 * 120))
     model.learn(total_timesteps=16 * 120, callback=Count())
     buffer = model.replay_buffer
     assert min(live_rows) < 16  # some slots waited
@@ -174,3 +174,13 @@ def test_load_rejects_foreign_files(tmp_path):
               buffer_size=10).save(plain)  # an SB3 zip without our configuration
     with pytest.raises(ValueError, match="only checkpoints written by"):
         load(plain)
+
+
+def test_dqn_explores_over_a_tenth_of_the_runs_budget():
+    from baselines.offpolicy.config import TOTAL_TIMESTEPS
+
+    task = get_task("race-clean-laps-v0", target=1)
+    model = make_method("dqn").build(task, LearningCostMonitor(task, budget=3000), 0)
+    model.env.close()
+    eps = [model.exploration_schedule(1 - steps / TOTAL_TIMESTEPS) for steps in (0, 150, 300, 2000)]
+    assert eps == pytest.approx([1.0, 0.525, 0.05, 0.05], rel=1e-3)  # SB3's default: 10 % of the run

@@ -8,8 +8,8 @@ constructors), with three named exceptions that SB3 leaves to the user:
   setting for most continuous tasks) is used.
 * DQN's epsilon schedule: SB3 decays it over ``exploration_fraction`` (0.1) of the
   ``total_timesteps`` given to ``learn()``; the harness stops training by the monitor, not by
-  ``total_timesteps``, so the decay is over a fixed ``exploration_steps`` = 100,000 slot-steps
-  (0.1 of the 1,000,000 agent-steps the published race grids run).
+  ``total_timesteps``, so the decay is over the same fraction of the run's budget (the
+  monitor's, in agent-steps: here every slot-step is an agent-step).
 * The layout: 16 copies of one car (16 slots of one shared policy), so no slot ever waits for
   its race's last car (with PPO's 2 copies of 8 cars a car that keeps driving holds 7 waiting
   slots, and SB3's gradient step per VecEnv step is then paid for by a few real transitions).
@@ -47,8 +47,9 @@ class OffPolicyConfig:
     """Copies of the environment stepped together; slots = copies x cars."""
     action_noise_sigma: float | None = None
     """TD3: standard deviation of the Gaussian exploration noise on the [-1, 1]-scaled action."""
-    exploration_steps: int | None = None
-    """DQN: slot-steps over which epsilon falls from exploration_initial_eps to exploration_final_eps."""
+    exploration_fraction: float | None = None
+    """DQN: the share of the run's budget over which epsilon falls from exploration_initial_eps
+    to exploration_final_eps."""
     torch_threads: int = 1
     """torch.set_num_threads; 1 keeps runs bit-reproducible."""
     device: str = "cpu"
@@ -61,9 +62,11 @@ class OffPolicyConfig:
             raise ValueError(f"OffPolicyConfig.n_envs={self.n_envs!r}; must be an integer >= 1")
         if not self.net_arch or any(not isinstance(w, int) or w < 1 for w in self.net_arch):
             raise ValueError(f"OffPolicyConfig.net_arch={self.net_arch!r}; must be a non-empty list of positive ints")
-        if (self.algorithm == "dqn") != (self.exploration_steps is not None):
-            raise ValueError(f"OffPolicyConfig.exploration_steps={self.exploration_steps!r}: DQN needs it (an "
-                             "integer >= 1), SAC and TD3 take None")
+        if (self.algorithm == "dqn") != (self.exploration_fraction is not None):
+            raise ValueError(f"OffPolicyConfig.exploration_fraction={self.exploration_fraction!r}: DQN needs it "
+                             "(a number in (0, 1]), SAC and TD3 take None")
+        if self.exploration_fraction is not None and not 0 < self.exploration_fraction <= 1:
+            raise ValueError(f"OffPolicyConfig.exploration_fraction={self.exploration_fraction!r}; allowed: (0, 1]")
 
     def replace(self, **changes) -> "OffPolicyConfig":
         return dataclasses.replace(self, **changes)
@@ -79,12 +82,12 @@ class OffPolicyConfig:
             raise ValueError(f"OffPolicyConfig: unknown fields {unknown}; allowed: {sorted(names)}")
         return cls(**data)
 
-    def sb3_kwargs(self) -> dict[str, Any]:
-        """The constructor's keyword arguments (DQN's exploration_steps as SB3's fraction of
-        :data:`TOTAL_TIMESTEPS`)."""
+    def sb3_kwargs(self, budget: int) -> dict[str, Any]:
+        """The constructor's keyword arguments for a run of ``budget`` slot-steps (DQN's
+        exploration_fraction of the budget as SB3's fraction of :data:`TOTAL_TIMESTEPS`)."""
         kwargs = dict(self.hyperparameters)
-        if self.exploration_steps is not None:
-            kwargs["exploration_fraction"] = self.exploration_steps / TOTAL_TIMESTEPS
+        if self.exploration_fraction is not None:
+            kwargs["exploration_fraction"] = self.exploration_fraction * budget / TOTAL_TIMESTEPS
         return kwargs
 
 
@@ -107,5 +110,5 @@ _DQN = dict(learning_rate=1e-4, buffer_size=1_000_000, learning_starts=100, batc
 OFFPOLICY_DEFAULTS: dict[str, OffPolicyConfig] = {
     "sac": OffPolicyConfig("sac", _race_env("sac"), _SAC, net_arch=[256, 256]),
     "td3": OffPolicyConfig("td3", _race_env("td3"), _TD3, net_arch=[400, 300], action_noise_sigma=0.1),
-    "dqn": OffPolicyConfig("dqn", _race_env("dqn"), _DQN, net_arch=[64, 64], exploration_steps=100_000),
+    "dqn": OffPolicyConfig("dqn", _race_env("dqn"), _DQN, net_arch=[64, 64], exploration_fraction=0.1),
 }

@@ -44,8 +44,9 @@ class OffPolicyMethod:
         choices = self.choices(task)
         vec_env = wrap_for(self.config, ParallelEnvVecEnv(
             [lambda: monitor.make_env(**choices) for _ in range(self.config.n_envs)]))
-        model = build_model(self.config, vec_env, seed)
-        model.robo_arena_offpolicy = {"config": self.config.to_dict(), "env_kwargs": {**task.env_kwargs, **choices}}
+        model = build_model(self.config, vec_env, seed, monitor.budget)
+        model.robo_arena_offpolicy = {"config": self.config.to_dict(), "env_kwargs": {**task.env_kwargs, **choices},
+                                      "budget": monitor.budget}
         return model
 
     def train(self, task, monitor, seed: int):

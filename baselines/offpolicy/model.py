@@ -25,7 +25,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from baselines.offpolicy.config import OffPolicyConfig
 from baselines.offpolicy.masked import MASKED, FlatDiscreteVecEnv
 
-CHECKPOINT_KEY = "robo_arena_offpolicy"  # the zip's data entry: {"config", "env_kwargs"} as plain JSON
+CHECKPOINT_KEY = "robo_arena_offpolicy"  # the zip's data entry: {"config", "env_kwargs", "budget"} as plain JSON
 
 
 def wrap_for(config: OffPolicyConfig, vec_env: VecEnv) -> VecEnv:
@@ -33,9 +33,10 @@ def wrap_for(config: OffPolicyConfig, vec_env: VecEnv) -> VecEnv:
     return FlatDiscreteVecEnv(vec_env) if config.algorithm == "dqn" else vec_env
 
 
-def build_model(config: OffPolicyConfig, vec_env: VecEnv, seed: int | None):
-    """The masked SB3 algorithm of ``config`` on ``vec_env`` (already wrapped by :func:`wrap_for`),
-    seeded with ``seed`` (torch, numpy, random, the action space and the VecEnv)."""
+def build_model(config: OffPolicyConfig, vec_env: VecEnv, seed: int | None, budget: int):
+    """The masked SB3 algorithm of ``config`` on ``vec_env`` (already wrapped by :func:`wrap_for`)
+    for a run of ``budget`` slot-steps, seeded with ``seed`` (torch, numpy, random, the action
+    space and the VecEnv)."""
     torch.set_num_threads(config.torch_threads)
     noise = None
     if config.action_noise_sigma is not None:
@@ -43,7 +44,7 @@ def build_model(config: OffPolicyConfig, vec_env: VecEnv, seed: int | None):
         noise = NormalActionNoise(mean=np.zeros(dim), sigma=config.action_noise_sigma * np.ones(dim))
     extra = {"action_noise": noise} if config.algorithm == "td3" else {}
     return MASKED[config.algorithm]("MlpPolicy", vec_env, policy_kwargs=dict(net_arch=list(config.net_arch)),
-                                    seed=seed, device=config.device, verbose=0, **config.sb3_kwargs(), **extra)
+                                    seed=seed, device=config.device, verbose=0, **config.sb3_kwargs(budget), **extra)
 
 
 def save(model, path: str | Path) -> None:
@@ -55,14 +56,14 @@ def save(model, path: str | Path) -> None:
 
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
-    """The JSON entry :func:`save` stored: ``{"config": ..., "env_kwargs": ...}``."""
+    """The JSON entry :func:`save` stored: ``{"config": ..., "env_kwargs": ..., "budget": ...}``."""
     try:
         with zipfile.ZipFile(path) as archive:
             data = json.loads(archive.read("data").decode("utf-8"))
     except (OSError, zipfile.BadZipFile, KeyError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise ValueError(f"{path}: not an SB3 checkpoint written by baselines.offpolicy.model.save ({error})") from error
     stored = data.get(CHECKPOINT_KEY)
-    if not isinstance(stored, dict) or not {"config", "env_kwargs"} <= set(stored):
+    if not isinstance(stored, dict) or not {"config", "env_kwargs", "budget"} <= set(stored):
         raise ValueError(f"{path}: no {CHECKPOINT_KEY!r} entry; only checkpoints written by "
                          "baselines.offpolicy.model.save load")
     return stored
@@ -77,7 +78,8 @@ def load(path: str | Path):
     stored = read_checkpoint(path)
     config = OffPolicyConfig.from_dict(stored["config"])
     probe = wrap_for(config, ParallelEnvVecEnv(race_v0.parallel_env(**{**stored["env_kwargs"], "n_cars": 1})))
-    model = build_model(config.replace(hyperparameters={**config.hyperparameters, "buffer_size": 1}), probe, None)
+    model = build_model(config.replace(hyperparameters={**config.hyperparameters, "buffer_size": 1}), probe, None,
+                        stored["budget"])
     probe.close()
     model.set_parameters(str(path), exact_match=True, device=config.device)
     _, _, variables = load_from_zip_file(path, device=config.device, load_data=False)

@@ -184,3 +184,35 @@ def test_dqn_explores_over_a_tenth_of_the_runs_budget():
     model.env.close()
     eps = [model.exploration_schedule(1 - steps / TOTAL_TIMESTEPS) for steps in (0, 150, 300, 2000)]
     assert eps == pytest.approx([1.0, 0.525, 0.05, 0.05], rel=1e-3)  # SB3's default: 10 % of the run
+
+
+def test_learning_curves_are_plotted_from_the_monitors_records(tmp_path):
+    from baselines.offpolicy.curves import cut, main as curves_main, runs_of
+
+    from pathlib import Path
+
+    from robo_arena.bench.grid import load_results
+
+    published = Path(__file__).resolve().parents[1] / "results" / "published" / "race-clean-laps-v0"
+    template = next(r for r in load_results(published) if r["method"] == "ppo")  # a valid record to vary
+
+    def record(method, seed, budget, curve, solved=False):
+        return {**template, "task": "race-clean-laps-v0[target=1]", "method": method, "seed": seed, "budget": budget,
+                "solved": solved, "agent_steps": curve[-1][0], "best_progress": curve[-1][2], "curve": curve}
+
+    ours, theirs = tmp_path / "ours", tmp_path / "theirs"
+    ours.mkdir(), theirs.mkdir()
+    lines = [record("sac", 0, 4000, [(0, 0, 0), (2000, 3, 0), (4000, 5, 0)]),
+             {**record("sac", 1, 4000, [(0, 0, 0)]), "task": "race-cars-per-race-v0"}]
+    (ours / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    ppo = record("ppo", 0, 10**6, [(0, 0, 0), (3000, 9, 0), (90000, 70, 1)], solved=True)
+    (theirs / "results.jsonl").write_text(json.dumps(ppo) + "\n" + json.dumps({**ppo, "method": "bbr"}) + "\n")
+    assert [r["seed"] for r in runs_of(ours, "race-clean-laps-v0[target=1]")] == [0]
+    assert [r["method"] for r in runs_of(theirs, "race-clean-laps-v0[target=1]", ["ppo"])] == ["ppo"]
+    assert cut(ppo, 4000) == [(0, 0, 0), (3000, 9, 0)]  # compared over the main runs' budget only
+    out = tmp_path / "curves.png"
+    assert curves_main([str(ours), "--task", "race-clean-laps-v0[target=1]", "--compare", f"{theirs}:ppo",
+                        "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(SystemExit):
+        curves_main([str(ours), "--task", "hunt-v0", "--out", str(out)])  # no run of that task

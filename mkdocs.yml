@@ -41,6 +41,7 @@ nav:
       - Neuro-evolution: baselines/evolution.md
       - Predator-prey co-evolution: baselines/coevolution.md
       - PPO: baselines/ppo.md
+      - SAC, TD3, DQN: baselines/sb3_offpolicy.md
   - Benchmarking your algorithm: benchmarking-your-algorithm.md
   - Distributed grids: distributed.md
   - Architecture: architecture.md

@@ -72,6 +72,8 @@ def plot(records: list[dict], compare: list[dict], path: str | Path, title: str)
         axis.set_xlabel("agent-steps (the monitor's count)")
         axis.set_ylabel(ylabel)
         axis.set_xlim(0, horizon)
+    top = max([records[0]["target"], *(r["best_progress"] for r in every)])
+    right.set_ylim(-0.05 * top, 1.1 * top)  # the target in view, whether or not a run reached it
     right.set_title(f"target {records[0]['target']:g} (a star: the run reached it)", fontsize=9)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()

@@ -656,6 +656,16 @@ SCALE: dict[str, tuple[str, str]] = {
         "--out results/published/race-clean-laps-v0-target10",
         "a longer PPO run: 10 clean laps within 2,000,000 agent-steps, 2 seeds (no finding rests on it)",
     ),
+    "race-sb3-offpolicy": (
+        "for s in 1 2 3: robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods sac dqn td3 --seeds $s "
+        "--budget 40000 --out results/published/race-sb3-offpolicy; then robo-arena bench --tasks "
+        "race-cars-per-race-v0 --methods sac td3 --seeds 3 --budget 40000 (same folder)",
+        "SB3's SAC, TD3 and DQN (issue 24) at an equal budget of 40,000 agent-steps a run (4 % of the published "
+        "PPO grid's; SAC and TD3 about 100 s of CPU a run, 7-10 minutes beside the other jobs of the 2-core "
+        "machine; DQN a third of that): 3 seeds each on race-clean-laps-v0[target=1]; on race-cars-per-race-v0 "
+        "40,000 agent-steps over 16 single-car copies is 2,500 steps a copy, less than one race's 3,600-step "
+        "limit, so no race ended (no finding rests on it; docs/baselines/sb3_offpolicy.md)",
+    ),
     "predator-prey-arena-v0": (
         "python -m baselines.studies.predator_prey_arena --seeds 10 --epochs 20 "
         "--out results/published/predator-prey-arena-v0",

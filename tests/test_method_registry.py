@@ -125,7 +125,7 @@ def test_a_method_on_a_task_it_does_not_fit_is_refused_before_any_work(tmp_path,
     err = capsys.readouterr().err
     assert "method 'ga-seed004' does not train on task race-clean-laps-v0" in err
     assert "ga-seed004 fits: hunt-v0, evade-v0" in err
-    assert "methods for race-clean-laps-v0: bbr, cmaes, ga-seed003," in err
+    assert "methods for race-clean-laps-v0: bbr, cmaes, dqn, ga-seed003," in err
     assert main(["bench", "--methods", "bbr", "ga-seed002", "--out", str(tmp_path / "results")]) == 2
     assert "ga-seed002 fits: rover-route-v0" in capsys.readouterr().err
     assert not (tmp_path / "results").exists()

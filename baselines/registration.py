@@ -82,6 +82,9 @@ METHODS = {
     "ppo": ("baselines.ppo.harness:ppo", ALL_ENVIRONMENTS, "SB3 PPO with shared parameters (PPO_DEFAULTS)"),
     "ppo-batched": ("baselines.ppo.harness:ppo_batched", RACE, "ppo with 16 races side by side in one simulation"),
     "ppo-kth": ("baselines.ppo.harness:ppo_kth", RACE, "ppo with seed 003's kth reward and discrete heads"),
+    "sac": ("baselines.offpolicy.harness:sac", RACE, "SB3 SAC with shared parameters, continuous actions (SB3 defaults)"),
+    "td3": ("baselines.offpolicy.harness:td3", RACE, "SB3 TD3 with shared parameters, continuous actions (SB3 defaults)"),
+    "dqn": ("baselines.offpolicy.harness:dqn", RACE, "SB3 DQN with shared parameters, the 3 x 3 discrete actions"),
 }
 
 
@@ -104,6 +107,9 @@ class LazyFactory:
 # 2), and the monitor's race batch of ppo-batched serves clean-laps tasks only.
 # The evolution strategies run the task's own GA method around them: on the tasks that have one
 # (baselines.es_methods.TASK_RECIPES).
+# The off-policy methods choose their action type (continuous or discrete): the race tasks that
+# leave it to the method.
+OFFPOLICY_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0")
 ES_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0", "hunt-v0", "evade-v0", "rover-route-v0", "phototaxis-v0",
             "hunt-v1", "evade-v1", "race-clean-laps-v1")
 TASKS_ONLY = {
@@ -114,6 +120,7 @@ TASKS_ONLY = {
     "ppo-batched": ("race-clean-laps-v0",),
     **{name: ("race-clean-laps-v1",) for name in METHODS if name.startswith("ga-seed003-paper")},
     "ppo-kth": ("race-clean-laps-v1",),
+    **{name: OFFPOLICY_TASKS for name in ("sac", "td3", "dqn")},
 }
 
 

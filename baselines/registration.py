@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 
+from robo_arena.bench.method_fit import drives
 from robo_arena.bench.registry import register_findings, register_method
 
 RACE = ("robo_arena.race_v0",)
@@ -116,11 +117,18 @@ TASKS_ONLY = {
     "ppo-kth": ("race-clean-laps-v1",),
 }
 
+# Methods that drive only some settings of their environment (robo_arena.bench.method_fit): the
+# RankGA network reads the 60 torcs sensors and drives the continuous pedals (not
+# race-clean-laps-v1's fixed lasers7_raw).
+RANKGA_DRIVES = (drives("robo_arena.race_v0", sensors=("torcs",), action_type=("continuous",)),)
+DRIVES = {name: RANKGA_DRIVES for name in METHODS if name.startswith("rankga-seed000")}
+
 
 def register() -> None:
     """Register every method of :data:`METHODS` (the ``robo_arena.methods`` entry point), and the
     papers' findings (:data:`baselines.findings.PAPER_FINDINGS`, imported when the results page
     is built) for the results page."""
     for name, (path, envs, description) in METHODS.items():
-        register_method(name, LazyFactory(path), envs=envs, tasks=TASKS_ONLY.get(name), description=description)
+        register_method(name, LazyFactory(path), envs=envs, tasks=TASKS_ONLY.get(name), description=description,
+                        drives=DRIVES.get(name, ()))
     register_findings("baselines", "baselines.findings:PAPER_FINDINGS")

@@ -13,6 +13,11 @@ and a plot ``<task>.png``:
   environment (for predator_prey the noise reaches the learner's side only; its opponent plays
   as the task's evaluation has it).
 
+Where the BBR cannot drive the task (its settings rule,
+:data:`robo_arena.bench.reference_methods.BBR_DRIVES`: race-clean-laps-v1's ``lasers7_raw``
+sensors have no speed entry), the record says so: the BBR reference is *not applicable*, with
+the reason, and so is its difficulty curve; the other references decide the status.
+
 A task is **proven** when some reference reaches its target: a fixed policy whose monitored run
 is solved, or a learning method with at least one solved run record. A task with a record
 whose references all miss the target is **unproven**; ``robo-arena list`` and the task's page
@@ -37,7 +42,7 @@ from pettingzoo.utils import BaseParallelWrapper
 
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
 from robo_arena.bench.provenance import provenance, task_settings
-from robo_arena.bench.reference_methods import BBRMethod
+from robo_arena.bench.reference_methods import BBRMethod, bbr_misfit
 from robo_arena.bench.tasks import Task, get_task
 from robo_arena.errors import UserError
 
@@ -340,8 +345,20 @@ def difficulty_curve(task: Task, levels=NOISE_LEVELS, seeds: int = SEEDS, episod
 
 
 def reached_by(record: dict) -> list[str]:
-    """Names of the references whose runs reach the record's target."""
-    return [name for name, ref in record["references"].items() if ref is not None and ref["reached"]]
+    """Names of the references whose runs reach the record's target (a reference that is not
+    applicable reaches nothing)."""
+    return [name for name, ref in record["references"].items() if ref is not None and ref.get("reached")]
+
+
+def not_applicable(policy: str, reason: str) -> dict:
+    """The reference of a fixed policy that cannot play the task, and why."""
+    return {"method": policy, "kind": "not_applicable", "reason": reason}
+
+
+def no_difficulty_curve(reason: str) -> dict:
+    """The difficulty curve of a task whose BBR cannot play it: recorded as not available."""
+    return {"knob": "observation_noise", "available": False,
+            "reason": f"the BBR, whose noisy observations the curve measures, cannot play the task: {reason}"}
 
 
 def calibrate(task_id: str | Task, out: str | Path = CALIBRATION_DIR, quick: bool = False, method: str | None = None,
@@ -359,7 +376,10 @@ def calibrate(task_id: str | Task, out: str | Path = CALIBRATION_DIR, quick: boo
     timings = {}
     started = time.perf_counter()
     episodes = QUICK_EPISODES if quick else EPISODES
-    references = {name: play_fixed_policy(task, name, 0, episodes=episodes) for name in FIXED_POLICIES}
+    bbr_reason = bbr_misfit(task)
+    references = {name: not_applicable(name, f"the BBR cannot drive the task: {bbr_reason}")
+                  if name == "bbr" and bbr_reason else play_fixed_policy(task, name, 0, episodes=episodes)
+                  for name in FIXED_POLICIES}
     timings["fixed"] = time.perf_counter() - started
     started = time.perf_counter()
     if method is not None:
@@ -369,7 +389,10 @@ def calibrate(task_id: str | Task, out: str | Path = CALIBRATION_DIR, quick: boo
     references["learning"] = learning
     timings["learning"] = time.perf_counter() - started
     started = time.perf_counter()
-    curve = difficulty_curve(task, QUICK_NOISE_LEVELS if quick else NOISE_LEVELS, QUICK_SEEDS if quick else SEEDS)
+    if bbr_reason:
+        curve = no_difficulty_curve(bbr_reason)
+    else:
+        curve = difficulty_curve(task, QUICK_NOISE_LEVELS if quick else NOISE_LEVELS, QUICK_SEEDS if quick else SEEDS)
     timings["difficulty"] = time.perf_counter() - started
     record = build_record(task, references, curve, timings, origin, quick)
     return write_record(task, record, out, page)
@@ -468,6 +491,8 @@ def _figure(value) -> str:
 
 
 def _reference_text(name: str, ref: dict, task: Task | None = None) -> str:
+    if ref["kind"] == "not_applicable":
+        return f"{'BBR' if name == 'bbr' else name} not applicable ({ref['reason']})"
     if ref["kind"] == "learning":
         reach = (f"{ref['solved']}/{ref['runs']} runs reach it, median cost {_figure(ref['cost'])}"
                  if ref["reached"] else f"0/{ref['runs']} runs reach it")
@@ -529,7 +554,7 @@ def plot(record: dict, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     target = record["target"]
-    refs = [(name, ref) for name, ref in record["references"].items() if ref is not None]
+    refs = [(name, ref) for name, ref in record["references"].items() if ref is not None and "score" in ref]
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
     names = ["BBR" if n == "bbr" else (ref["method"] if n == "learning" else n) for n, ref in refs]
     scores = [ref["score"] for _, ref in refs]
@@ -544,6 +569,14 @@ def plot(record: dict, path: Path) -> Path:
     left.set_title(f"{record['task']}: references ({record['status']})", fontsize=10)
     left.legend(fontsize=8, loc="lower right")
     left.set_ylim(0, max([target, *scores]) * 1.25 or 1)
+    if record["difficulty"].get("available", True) is False:
+        right.text(0.5, 0.5, "difficulty curve not available:\n" + record["difficulty"]["reason"].replace(": ", ":\n", 1),
+                   ha="center", va="center", wrap=True, fontsize=8, transform=right.transAxes)
+        right.set_axis_off()
+        fig.tight_layout()
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        return path
     points = record["difficulty"]["points"]
     noise = [p["noise"] for p in points]
     right.plot(noise, [p["mean_score"] for p in points], marker="o", color="#27a", label="BBR, mean")

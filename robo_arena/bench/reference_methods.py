@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robo_arena.bench.method_fit import drives
+
 if TYPE_CHECKING:
     from robo_arena.bench.monitor import LearningCostMonitor
     from robo_arena.bench.tasks import Task
@@ -20,6 +22,14 @@ if TYPE_CHECKING:
 ANY_ENVIRONMENT_WITH_A_HEURISTIC = (
     "robo_arena.race_v0", "robo_arena.predator_prey_v0", "robo_arena.rover_v0", "robo_arena.phototaxis_v0",
 )
+# What the race BBR drives (robo_arena.envs.race.heuristic.RaceBBR): sensors with a speed entry
+# (not lasers7_raw) and steering / pedal actions (not the thresholds of seed 003's GA).
+BBR_DRIVES = (drives("robo_arena.race_v0", sensors=("torcs", "lasers7"), action_type=("continuous", "discrete")),)
+
+
+def bbr_misfit(task: Task) -> str | None:
+    """Why the BBR cannot play ``task`` (:data:`BBR_DRIVES`), or None where it can."""
+    return "; ".join(reason for rule in BBR_DRIVES if (reason := rule.misfit(task))) or None
 
 
 class BBRMethod:

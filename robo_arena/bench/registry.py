@@ -15,9 +15,11 @@ heuristic policy, and ``random``). Every other method registers itself:
   they started, those of ``dask`` only what entry points register.
 
 A method declares the environments it trains on (``envs``: the task's ``env_module``, e.g.
-``"robo_arena.race_v0"``; ``None`` for any); :func:`check_method` refuses a method on a task of
-another environment before any work starts, naming the tasks it fits, and ``robo-arena list``
-shows them.
+``"robo_arena.race_v0"``; ``None`` for any) and, where it drives only some of an environment's
+settings, rules on them (``drives``: :func:`robo_arena.bench.method_fit.drives`, e.g. the
+sensors its network reads, checked against what the task fixes and lets a method choose);
+:func:`check_method` refuses a method on a task it does not fit before any work starts, naming
+why, the tasks it fits and the methods that fit the task, and ``robo-arena list`` shows them.
 """
 
 from __future__ import annotations
@@ -30,7 +32,13 @@ from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import TYPE_CHECKING, Any
 
-from robo_arena.bench.reference_methods import ANY_ENVIRONMENT_WITH_A_HEURISTIC, BBRMethod, RandomMethod
+from robo_arena.bench.method_fit import DrivesRule
+from robo_arena.bench.reference_methods import (
+    ANY_ENVIRONMENT_WITH_A_HEURISTIC,
+    BBR_DRIVES,
+    BBRMethod,
+    RandomMethod,
+)
 from robo_arena.bench.tasks import TASKS, Task, get_task
 from robo_arena.errors import UserError
 
@@ -53,6 +61,8 @@ class MethodEntry:
     * ``tasks_only``: the task ids it trains on, for a method that fits only some tasks of its
       environments (its choices of the environment's arguments are not tunable in the others);
       ``None``: every task of ``envs``.
+    * ``drives``: rules on the environment settings it can drive (a task must offer a value of
+      each: :class:`~robo_arena.bench.method_fit.DrivesRule`); empty: any.
     * ``description``: one line for ``robo-arena list``.
     * ``origin``: who registered it (the harness, an entry point, a direct call).
     """
@@ -63,13 +73,22 @@ class MethodEntry:
     tasks_only: tuple[str, ...] | None = None
     description: str = ""
     origin: str = "register_method"
+    drives: tuple[DrivesRule, ...] = ()
+
+    def misfit(self, task: Task) -> str | None:
+        """Why the method does not train on ``task`` (its environment, its id if ``tasks_only``
+        -- a variant such as ``race-clean-laps-v0[target=1]`` counts as its task -- and the
+        settings its ``drives`` rules need), or None where it does."""
+        if self.envs is not None and task.env_module not in self.envs:
+            return f"environment {task.env_module}"
+        if self.tasks_only is not None and task.id.split("[", 1)[0] not in self.tasks_only:
+            return f"it trains only on {', '.join(self.tasks_only)}"
+        reasons = [reason for rule in self.drives if (reason := rule.misfit(task))]
+        return "; ".join(reasons) or None
 
     def fits(self, task: Task) -> bool:
-        """Whether the method trains on ``task`` (its environment, and its id if ``tasks_only``;
-        a variant such as ``race-clean-laps-v0[target=1]`` counts as its task)."""
-        if self.envs is not None and task.env_module not in self.envs:
-            return False
-        return self.tasks_only is None or task.id.split("[", 1)[0] in self.tasks_only
+        """Whether the method trains on ``task`` (:meth:`misfit` finds nothing)."""
+        return self.misfit(task) is None
 
     def tasks(self, tasks: Iterable[Task] | None = None) -> list[str]:
         """Ids of the registered tasks (or of ``tasks``) the method fits."""
@@ -99,7 +118,7 @@ class MethodRegistry:
 
     def register(self, name: str, factory: Callable[[], Method], *, envs: Iterable[str] | None = None,
                  tasks: Iterable[str] | None = None, description: str = "", replace: bool = False,
-                 origin: str | None = None) -> MethodEntry:
+                 origin: str | None = None, drives: Iterable[DrivesRule] = ()) -> MethodEntry:
         """Register ``factory`` as method ``name``; a name that is taken is refused unless ``replace``.
         ``origin`` says who registers it (default: the entry point being loaded, or a direct call)."""
         if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
@@ -110,10 +129,15 @@ class MethodRegistry:
                             "that takes no argument and returns the method")
         envs = _names(name, "envs", envs, "environment module names such as 'robo_arena.race_v0'")
         tasks = _names(name, "tasks", tasks, "task ids such as 'race-clean-laps-v0'")
+        drives = (drives,) if isinstance(drives, DrivesRule) else tuple(drives)
+        if not all(isinstance(rule, DrivesRule) for rule in drives):
+            raise UserError(f"method {name!r}: drives={drives!r} is not allowed; allowed: rules made by "
+                            "robo_arena.bench.method_fit.drives(env_module, setting=(values...))")
         if name in self._entries and not replace:
             raise UserError(f"method {name!r} is already registered (by {self._entries[name].origin}); "
                             "pass replace=True to replace it")
-        entry = MethodEntry(name, factory, envs, tasks, description, origin or self._loading or "register_method")
+        entry = MethodEntry(name, factory, envs, tasks, description, origin or self._loading or "register_method",
+                            drives)
         self._entries[name] = entry
         return entry
 
@@ -156,18 +180,19 @@ class MethodRegistry:
         return entries[name]
 
     def check(self, name: str, task: Task | str | None = None) -> MethodEntry:
-        """UserError unless ``name`` is registered and (given ``task``, a Task or a task id) trains on
-        the task's environment; the message names the tasks the method fits and the methods that
-        fit the task."""
+        """UserError unless ``name`` is registered and (given ``task``, a Task or a task id) fits the
+        task; the message names why not, the tasks the method fits and the methods that fit the
+        task."""
         entry = self.entry(name)
         if task is None:
             return entry
         if isinstance(task, str):
             task = get_task(task)
-        if not entry.fits(task):
+        reason = entry.misfit(task)
+        if reason is not None:
             fitting = [other for other, candidate in self.entries().items() if candidate.fits(task)]
             raise UserError(
-                f"method {name!r} does not train on task {task.id} (environment {task.env_module}); "
+                f"method {name!r} does not train on task {task.id} ({reason}); "
                 f"{name} fits: {', '.join(entry.tasks()) or 'no registered task'}; methods for {task.id}: "
                 f"{', '.join(fitting) or 'none'}")
         return entry
@@ -177,20 +202,24 @@ class MethodRegistry:
 
 
 REGISTRY = MethodRegistry()
-REGISTRY.register("bbr", BBRMethod, envs=ANY_ENVIRONMENT_WITH_A_HEURISTIC, origin="robo_arena.bench",
+REGISTRY.register("bbr", BBRMethod, envs=ANY_ENVIRONMENT_WITH_A_HEURISTIC, origin="robo_arena.bench", drives=BBR_DRIVES,
                   description="the environment's heuristic policy (hand-coded BBR): nothing to learn, a cost floor")
 REGISTRY.register("random", RandomMethod, envs=("robo_arena.race_v0",), origin="robo_arena.bench",
                   description="uniformly random actions, 8 cars at once: the floor every method should beat")
 
 
 def register_method(name: str, factory: Callable[[], Method], *, envs: Iterable[str] | None = None,
-                    tasks: Iterable[str] | None = None, description: str = "", replace: bool = False) -> MethodEntry:
+                    tasks: Iterable[str] | None = None, description: str = "", replace: bool = False,
+                    drives: Iterable[DrivesRule] = ()) -> MethodEntry:
     """Register ``factory`` (no arguments -> a :class:`~robo_arena.bench.methods.Method`) as method
     ``name`` in the harness's registry. ``envs``: the environment modules it trains on (``None``:
     any); ``tasks``: the only task ids it trains on (``None``: every task of ``envs``);
-    ``description``: one line for ``robo-arena list``. A name that is taken is refused unless
-    ``replace``. See the module docstring for how a package registers its methods."""
-    return REGISTRY.register(name, factory, envs=envs, tasks=tasks, description=description, replace=replace)
+    ``drives``: rules on the environment settings it can drive
+    (:func:`robo_arena.bench.method_fit.drives`); ``description``: one line for ``robo-arena
+    list``. A name that is taken is refused unless ``replace``. See the module docstring for how
+    a package registers its methods."""
+    return REGISTRY.register(name, factory, envs=envs, tasks=tasks, description=description, replace=replace,
+                             drives=drives)
 
 
 def method_entries() -> dict[str, MethodEntry]:

@@ -23,7 +23,7 @@ from robo_arena.bench.calibration import (
     play_fixed_policy,
     validate,
 )
-from robo_arena.bench.tasks import PHOTOTAXIS_V0, TASKS
+from robo_arena.bench.tasks import PHOTOTAXIS_V0, RACE_CLEAN_LAPS_V1, TASKS
 from robo_arena.cli import main
 from robo_arena.errors import UserError
 
@@ -130,6 +130,33 @@ def test_the_unproven_page_line_says_so(small_record):
     assert "**proven**: the target 0.9 is reached by the BBR and ppo (learning)" in page_line(record)
     line = page_line(_missing_everywhere(record))
     assert "**unproven**: no reference reaches the target 0.9" in line
+
+
+def test_a_task_the_bbr_cannot_drive_records_it_as_not_applicable(tmp_path):
+    task = dataclasses.replace(RACE_CLEAN_LAPS_V1, id="race-clean-laps-v1[calibration-test]")
+    published = tmp_path / "published"
+    (published / "grid").mkdir(parents=True)
+    row = {"task": task.id, "method": "ga-seed003-paper", "budget": 1000, "cost": 30, "env_steps": 1,
+           "agent_steps": 1, "wall_time": 1.0, "curve": [], "best_progress": 100}
+    (published / "grid" / "results.jsonl").write_text(
+        "".join(json.dumps({**row, "seed": seed, "solved": seed == 1}) + "\n" for seed in range(3)))
+    record = json.loads(calibrate(task, tmp_path / "out", quick=True, published=published).read_text())
+    validate(record)
+    bbr = record["references"]["bbr"]
+    assert bbr["kind"] == "not_applicable" and "sensors fixed: 'lasers7_raw'" in bbr["reason"]
+    assert record["difficulty"]["available"] is False and "sensors fixed" in record["difficulty"]["reason"]
+    assert record["references"]["random"]["kind"] == "fixed"
+    assert record["references"]["learning"]["solved"] == 1
+    assert record["reached_by"] == ["learning"] and record["status"] == "proven"
+    assert "BBR not applicable (the BBR cannot drive the task: sensors fixed" in page_line(record)
+    assert (tmp_path / "out" / f"{task.id}.png").stat().st_size > 0
+    unproven = copy.deepcopy(record)  # without a solved learning run, nothing proves it
+    unproven["references"]["learning"] = None
+    unproven["reached_by"], unproven["status"] = [], "unproven"
+    validate(unproven)
+    unproven["reached_by"], unproven["status"] = ["bbr"], "proven"
+    with pytest.raises(UserError, match="its references say 'unproven'"):
+        validate(unproven)
 
 
 def test_a_bad_task_id_names_the_tasks(capsys):

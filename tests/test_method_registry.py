@@ -4,6 +4,7 @@ method is refused on a task it does not fit before any work starts."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import textwrap
 import warnings
@@ -11,9 +12,10 @@ import warnings
 import pytest
 
 from robo_arena.bench import registry
+from robo_arena.bench.method_fit import drives
 from robo_arena.bench.methods import METHODS
 from robo_arena.bench.registry import REGISTRY, check_method, method_entries, register_method
-from robo_arena.bench.tasks import get_task
+from robo_arena.bench.tasks import RACE_CLEAN_LAPS_V1, get_task
 from robo_arena.cli import main
 from robo_arena.errors import UserError
 
@@ -141,8 +143,44 @@ def test_list_shows_the_tasks_each_method_fits(capsys):
     assert "  ga-seed003: race-clean-laps-v0\n" in out
     assert "  ga-seed001-pnn: phototaxis-v0\n" in out
     assert ("  bbr: race-clean-laps-v0, race-cars-per-race-v0, hunt-v0, evade-v0, rover-route-v0, "
-            "phototaxis-v0, hunt-v1, evade-v1, race-cars-per-race-v1, race-clean-laps-v1\n") in out
+            "phototaxis-v0, hunt-v1, evade-v1, race-cars-per-race-v1\n") in out  # not lasers7_raw
     assert "  ga-seed003-paper+elite: race-clean-laps-v1\n" in out
+    for name in ("rankga-seed000", "rankga-seed000-k4", "rankga-seed000-paper"):  # torcs sensors only
+        assert f"  {name}: race-clean-laps-v0, race-cars-per-race-v0, race-cars-per-race-v1\n" in out
+    assert "  random: race-clean-laps-v0, race-cars-per-race-v0, race-cars-per-race-v1, race-clean-laps-v1\n" in out
+    assert ("  ppo: race-clean-laps-v0, race-cars-per-race-v0, hunt-v0, evade-v0, rover-route-v0, phototaxis-v0, "
+            "hunt-v1, evade-v1, race-cars-per-race-v1, race-clean-laps-v1\n") in out
+
+
+def test_a_method_that_cannot_drive_the_tasks_settings_is_refused_naming_them(tmp_path, capsys):
+    assert main(["train", "bbr", "--task", "race-clean-laps-v1"]) == 2
+    err = capsys.readouterr().err
+    assert ("method 'bbr' does not train on task race-clean-laps-v1 (sensors fixed: 'lasers7_raw' "
+            "(it drives 'torcs', 'lasers7'))") in err
+    methods_for = err.split("methods for race-clean-laps-v1: ")[1]
+    assert "ga-seed003-paper, " in methods_for and "ppo-kth" in methods_for and "random" in methods_for
+    assert "bbr" not in methods_for and "rankga" not in methods_for
+    out = tmp_path / "results"
+    assert main(["bench", "--tasks", "race-clean-laps-v1", "--methods", "rankga-seed000-paper", "--out", str(out)]) == 2
+    assert "sensors fixed: 'lasers7_raw' (it drives 'torcs')" in capsys.readouterr().err
+    assert not out.exists()
+    with pytest.raises(UserError, match="action_type tunable: 'thresholds', 'discrete' \\(it drives 'continuous'\\)"):
+        check_method("rankga-seed000", RACE_CLEAN_LAPS_V1)
+    # where the task lets a method choose a value it drives, it fits
+    lasers7 = dataclasses.replace(RACE_CLEAN_LAPS_V1, id="race-clean-laps-v1[lasers7]",
+                                  tunable={**RACE_CLEAN_LAPS_V1.tunable, "sensors": ("lasers7_raw", "lasers7")})
+    check_method("bbr", lasers7)
+    assert "bbr" not in [name for name, entry in method_entries().items() if entry.fits(RACE_CLEAN_LAPS_V1)]
+
+
+def test_a_rule_constrains_only_its_environment_and_named_settings():
+    rule = drives("robo_arena.race_v0", sensors=("torcs",))
+    assert rule(get_task("race-cars-per-race-v0"))  # fixed torcs
+    assert rule(get_task("race-clean-laps-v0"))  # tunable: lasers7 or torcs
+    assert not rule(get_task("race-clean-laps-v1"))
+    assert rule(get_task("hunt-v0"))  # another environment
+    with pytest.raises(UserError, match="drives=\\('torcs',\\) is not allowed"):
+        register_method("fresh", object, drives=("torcs",))
 
 
 def test_registration_refuses_a_taken_or_bad_name_and_bad_environments():

@@ -508,9 +508,10 @@ def _label(name: str, record: dict) -> str:
 
 
 def page_line(record: dict) -> str:
-    """The task page's calibration line, from its record."""
+    """The task page's calibration line, from its record (the references by name, as the
+    record's JSON has them, so the line is the same from a record measured or read back)."""
     refs = record["references"]
-    parts = [_reference_text(name, ref) for name, ref in refs.items() if ref is not None]
+    parts = [_reference_text(name, ref) for name, ref in sorted(refs.items()) if ref is not None]
     if refs.get("learning") is None:
         parts.append("no learning reference")
     target = _figure(record["target"])

@@ -66,7 +66,7 @@ def test_impulse_damage_is_the_summed_contact_impulse(monkeypatch):
 
 
 def test_bad_damage_model_names_the_argument_and_the_choices():
-    with pytest.raises(ValueError, match=r"damage_model='torcs' is not allowed; choose one of 'threshold', 'impulse'"):
+    with pytest.raises(ValueError, match=r"damage_model='torcs' is not allowed; allowed: one of 'threshold', 'impulse'"):
         race_v0.parallel_env(damage_model="torcs")
     with pytest.raises(ValueError, match="damage_model"):
         race_v0.parallel_env(damage_model=None)

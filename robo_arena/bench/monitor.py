@@ -363,7 +363,7 @@ class LearningCostMonitor:
         if simulation_calls() != self._calls_seen and not self.record.bypassed:
             self.record.bypassed = True
             self.record.solved = False
-            self._stop("bypassed")
+            self.stop("bypassed")
 
     def _account_calls(self) -> None:
         """The calls made so far (by a monitored env or an evaluation) are the monitor's own."""
@@ -426,7 +426,7 @@ class LearningCostMonitor:
             finally:
                 self._account_calls()
         if self.charges_attempts and (record.test_score is None or record.test_score < self.task.target):
-            self._stop("test_failed")
+            self.stop("test_failed")
         self._succeed()
 
     def _succeed(self) -> None:
@@ -439,7 +439,7 @@ class LearningCostMonitor:
         record.wall_time_at_success = record.wall_time
         record.attempts_at_success = record.attempts
         record.cpu_time_at_success = record.cpu_time
-        self._stop("solved")
+        self.stop("solved")
 
     def _settle_attempts(self) -> None:
         """The attempts rule's figure, now that training stops (every episode still running is
@@ -483,7 +483,7 @@ class LearningCostMonitor:
         if self.task.evaluation is None and record.best_progress >= self.task.target:
             self._succeed()
         elif record.agent_steps >= self.budget:
-            self._stop("budget")
+            self.stop("budget")
 
     def evaluations_spent(self, n: int) -> bool:
         """Whether starting ``n`` more learner episodes would pass the task's evaluations."""
@@ -507,9 +507,6 @@ class LearningCostMonitor:
 
     def stop(self, reason: str) -> None:
         """End training now, for ``reason`` (e.g. ``"budget"``): the run is judged and settled."""
-        self._stop(reason)
-
-    def _stop(self, reason: str) -> None:
         record = self.record
         self._judge_final_population()
         if not record.solved:

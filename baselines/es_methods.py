@@ -138,28 +138,13 @@ class ESHuntMethod(hm.HuntGAMethod):
         self.make_algorithm = algorithm
 
     def train(self, task, monitor, seed: int):
-        from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy
-
-        role = task.extra.get("role", "predator")
-        env = monitor.make_env(**({"light_sensors": True} if self.light_sensors else {}))
-        config = env.unwrapped.config
-        n_in = env.observation_space("predator_0").shape[0]
-        network = hm.Recurrent.seed004(n_in=n_in) if self.network == "recurrent" else hm.ModularRecurrent(n_in=n_in)
+        env, network, pairing, side = self.arena(task, monitor)
         rng = np.random.default_rng(seed)
         algorithm = self.make_algorithm(network.n_params, rng)
         monitor.register_controller(lambda: hm.GenomeRobot(network, algorithm.center))
         epoch = 0
-        while True:
-            genomes = algorithm.ask()
-            fitness = np.zeros(len(genomes))
-            for i, genome in enumerate(genomes):
-                if role == "predator":
-                    policy = TeamPolicy(hm.GenomeRobot(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
-                else:
-                    policy = TeamPolicy(PredatorBBR(config.rod_fov, config.light_sensors), hm.GenomeRobot(network, genome))
-                scores = hm.play_pairing(env, policy, rng, epoch, self.epochs)
-                epoch += self.epochs
-                fitness[i] = scores[0 if role == "predator" else 1]
+        while True:  # until the monitor raises TrainingStopped
+            fitness, epoch = self.score_population(env, pairing, side, algorithm.ask(), rng, epoch)
             algorithm.tell(fitness)
 
 

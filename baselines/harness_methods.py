@@ -301,7 +301,9 @@ class HuntGAMethod:
         self.light_sensors = light_sensors
         self.name = name
 
-    def train(self, task, monitor, seed: int):
+    def arena(self, task, monitor):
+        """The monitored environment, the network, ``pairing(genome)`` (the genome's robot
+        against the other side's BBR) and the learner's side (0: predator, 1: prey)."""
         from baselines.bbr.predator_prey import PredatorBBR, PreyBBR, TeamPolicy
 
         role = task.extra.get("role", "predator")
@@ -309,27 +311,34 @@ class HuntGAMethod:
         config = env.unwrapped.config
         n_in = env.observation_space("predator_0").shape[0]
         network = Recurrent.seed004(n_in=n_in) if self.network == "recurrent" else ModularRecurrent(n_in=n_in)
-        rng = np.random.default_rng(seed)
-        elites = max(1, self.population // 20)
-        algorithm = GA.preset("seed004", network.n_params, rng, pop_size=self.population, n_elite=elites)
-        offered = {"genome": np.zeros(network.n_params)}
-        monitor.register_controller(lambda: GenomeRobot(network, offered["genome"]))
-        side = 0 if role == "predator" else 1
-        rescore_rng = np.random.default_rng([seed, 1])  # re-score seeds: not the GA's draws
 
         def pairing(genome):
             if role == "predator":
                 return TeamPolicy(GenomeRobot(network, genome), PreyBBR(config.rod_fov, config.light_sensors))
             return TeamPolicy(PredatorBBR(config.rod_fov, config.light_sensors), GenomeRobot(network, genome))
 
+        return env, network, pairing, 0 if role == "predator" else 1
+
+    def score_population(self, env, pairing, side: int, genomes, rng, epoch: int) -> tuple[np.ndarray, int]:
+        """Each genome's score over ``self.epochs`` epochs from ``epoch`` on, and the next epoch."""
+        fitness = np.zeros(len(genomes))
+        for i, genome in enumerate(genomes):
+            fitness[i] = play_pairing(env, pairing(genome), rng, epoch, self.epochs)[side]
+            epoch += self.epochs
+        return fitness, epoch
+
+    def train(self, task, monitor, seed: int):
+        env, network, pairing, side = self.arena(task, monitor)
+        rng = np.random.default_rng(seed)
+        elites = max(1, self.population // 20)
+        algorithm = GA.preset("seed004", network.n_params, rng, pop_size=self.population, n_elite=elites)
+        offered = {"genome": np.zeros(network.n_params)}
+        monitor.register_controller(lambda: GenomeRobot(network, offered["genome"]))
+        rescore_rng = np.random.default_rng([seed, 1])  # re-score seeds: not the GA's draws
         epoch = 0
         while True:
             genomes = algorithm.ask()
-            fitness = np.zeros(len(genomes))
-            for i, genome in enumerate(genomes):
-                scores = play_pairing(env, pairing(genome), rng, epoch, self.epochs)
-                epoch += self.epochs
-                fitness[i] = scores[side]
+            fitness, epoch = self.score_population(env, pairing, side, genomes, rng, epoch)
             algorithm.tell(fitness)
             offered["genome"] = rescored_elite(
                 genomes, fitness, lambda g: play_pairing(env, pairing(g), rescore_rng, 0, RESCORE_EPISODES)[side])

@@ -120,13 +120,7 @@ class ESEpisodeMethod(hm.EpisodeGAMethod):
         algorithm = self.make_algorithm(network.n_params, rng)
         monitor.register_controller(lambda: hm.GenomeDriver(network, algorithm.center, self.adapter))
         while True:  # until the monitor raises TrainingStopped
-            genomes = algorithm.ask()
-            fitness = np.zeros(len(genomes))
-            for i, genome in enumerate(genomes):
-                driver = hm.GenomeDriver(network, genome, self.adapter)
-                for option in self.options:
-                    fitness[i] += self._episode(env, driver, int(rng.integers(2**31)), option)
-            algorithm.tell(fitness)
+            algorithm.tell(np.array([self.score_genome(env, network, genome, rng) for genome in algorithm.ask()]))
 
 
 class ESHuntMethod(hm.HuntGAMethod):

@@ -488,8 +488,7 @@ class EpisodeGAMethod:
         rescore_rng = np.random.default_rng([seed, 1])  # re-score seeds: not the GA's draws
 
         def score(genome, generator) -> float:
-            driver = GenomeDriver(network, genome, self.adapter)
-            return sum(self._episode(env, driver, int(generator.integers(2**31)), option) for option in self.options)
+            return self.score_genome(env, network, genome, generator)
 
         while self.generations is None or algorithm.generation < self.generations:
             genomes = algorithm.ask()
@@ -500,6 +499,12 @@ class EpisodeGAMethod:
                     genomes, fitness, lambda g: np.mean([score(g, rescore_rng) for _ in range(RESCORE_EPISODES)]))
             else:
                 offered["genome"] = np.array(genomes[int(np.argmax(fitness))], float)
+
+    def score_genome(self, env, network, genome, generator: np.random.Generator) -> float:
+        """A genome's fitness: the sum of its returns over one episode per reset option, each on a
+        seed drawn from ``generator``."""
+        driver = GenomeDriver(network, genome, self.adapter)
+        return sum(self._episode(env, driver, int(generator.integers(2**31)), option) for option in self.options)
 
     @staticmethod
     def _episode(env, driver: GenomeDriver, seed: int, options) -> float:

@@ -18,18 +18,31 @@ race lasts ``--steps`` steps unless cars hit a wall.
 Prints genomes/s and agent-steps/s (medians of ``--repeats``) and checks that the three paths
 return identical results (``shared`` is identical while every race of a step needs the same
 physics sub-step count, i.e. no car above about 39 m/s; these cars stay far below).
+
+Executors (``--executors serial process dask``, ``--workers 2``; ``--executors`` with no names
+skips this part): the generation through :func:`~baselines.evaluation.runner.evaluate_population`
+on each executor, as ``run_evolution`` evaluates it (the population cut into one chunk of races
+per worker, each chunk raced batched). Each executor is started and warmed up with one
+generation before the clock starts (workers started, imports done, sensor tables read), then the
+executors are timed in interleaved rounds. Printed: each executor's median time, its ratio to
+serial (issue 25's goal: >= 1.7x with 2 workers on an idle 2-core machine), whether its results
+equal serial's, every worker's peak RSS, and the load average before and after (on a machine
+shared with other jobs the ratio is low by about the share of the cores they take).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import statistics
 import time
 
 import numpy as np
 
 from baselines.evaluation.race import RaceEvaluator
+from baselines.evaluation.runner import evaluate_population
+from robo_arena.bench.executors import make_executor, worker_peak_rss
 
 
 def genomes_that_drive(ev: RaceEvaluator, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -59,12 +72,20 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=600)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--sensors", default="torcs", choices=("torcs", "lasers7"))
+    p.add_argument("--executors", nargs="*", default=["serial", "process", "dask"],
+                   choices=("serial", "process", "dask"), help="executors to time (none: skip)")
+    p.add_argument("--workers", type=int, default=2, help="workers of the process pool and the Dask cluster")
+    p.add_argument("--no-paths", action="store_true", help="skip the single / batched / shared comparison")
     args = p.parse_args()
     actions = "torcs" if args.sensors == "torcs" else "discrete"
     ev = RaceEvaluator(k=args.k, sensors=args.sensors, actions=actions, car_collisions=False,
                        max_steps=args.steps, max_laps=100, stall_steps=0)
     genomes = genomes_that_drive(ev, args.genomes, np.random.default_rng(0)) if actions == "torcs" else \
         np.random.default_rng(0).normal(0, 0.5, (args.genomes, ev.n_params))
+    if args.executors:
+        time_executors(ev, genomes, args)
+    if args.no_paths:
+        return
     ev.evaluate(genomes[: args.k], 0)  # warm-up: track sensing tables, imports
     shared = dataclasses.replace(ev, shared_space=True)
     results, times = {}, {"single": [], "batched": [], "shared": []}
@@ -88,6 +109,47 @@ def main() -> None:
         print(f"{name:8s} {t:7.2f} s  {args.genomes / t:8.1f} genomes/s  {a.agent_steps / t:9.0f} agent-steps/s")
     for name in ("batched", "shared"):
         print(f"speed-up {name} / single: {statistics.median(times['single']) / statistics.median(times[name]):.2f}x")
+
+
+def _load() -> str:
+    try:
+        return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "load average unknown"
+
+
+def time_executors(ev: RaceEvaluator, genomes: np.ndarray, args) -> None:
+    """An 80-genome generation on each executor (see the module docstring)."""
+    kinds = list(dict.fromkeys(["serial", *args.executors]))  # serial is the reference
+    print(f"executors: {len(genomes)} genomes, k={args.k}, {args.workers} workers, {os.cpu_count()} cores; "
+          f"before: {_load()}", flush=True)
+    executors, results, times = {}, {}, {kind: [] for kind in kinds}
+    try:
+        for kind in kinds:
+            start = time.perf_counter()
+            executors[kind] = make_executor(kind, None if kind == "serial" else args.workers)
+            results[kind] = evaluate_population(ev, genomes, 0, executors[kind])  # warm-up generation
+            print(f"  {kind:8s} start-up and first generation {time.perf_counter() - start:6.2f} s", flush=True)
+        for _ in range(args.repeats):
+            for kind in kinds:
+                start = time.perf_counter()
+                results[kind] = evaluate_population(ev, genomes, 1, executors[kind])
+                times[kind].append(time.perf_counter() - start)
+        peaks = {kind: worker_peak_rss(executors[kind]) for kind in kinds}
+    finally:
+        for executor in executors.values():
+            executor.shutdown()
+    serial = statistics.median(times["serial"])
+    reference = results["serial"]
+    for kind in kinds:
+        t = statistics.median(times[kind])
+        same = all(np.array_equal(getattr(reference, f), getattr(results[kind], f))
+                   for f in ("fitness", "criteria", "laps", "crashed"))
+        rss = ", ".join(f"{mb:.0f}" for mb in peaks[kind]) or "n/a"
+        print(f"  {kind:8s} {t:7.2f} s  {len(genomes) / t:7.1f} genomes/s  x{serial / t:.2f} serial"
+              f"{'' if kind == 'serial' else ' (goal x1.7)'}  identical: {same}  peak RSS MB per "
+              f"{'process' if kind == 'serial' else 'worker'}: {rss}")
+    print(f"executors: after: {_load()}", flush=True)
 
 
 if __name__ == "__main__":

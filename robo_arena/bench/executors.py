@@ -28,6 +28,7 @@ import concurrent.futures
 import inspect
 import logging
 import os
+import sys
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
@@ -166,6 +167,42 @@ def n_workers_of(executor: Any) -> int:
         if isinstance(value, int) and value >= 1:
             return value
     return os.cpu_count() or 1
+
+
+def peak_rss_mb() -> float | None:
+    """This process's peak resident set size in MB (None where the platform does not say)."""
+    try:
+        import resource
+    except ImportError:  # Windows
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 1e6 if sys.platform == "darwin" else peak / 1e3  # bytes on macOS, kB elsewhere
+
+
+def _proc_peak_rss_mb(pid: int) -> float | None:
+    try:
+        with open(f"/proc/{pid}/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1e3
+    except OSError:
+        pass
+    return None
+
+
+def worker_peak_rss(executor: Any) -> list[float]:
+    """Peak resident set size (MB) of each worker of ``executor``: this process for the serial
+    executor, each process of a process pool (Linux: ``/proc``), each worker of a Dask client;
+    empty where it cannot be told."""
+    if isinstance(executor, SerialExecutor):
+        peaks = [peak_rss_mb()]
+    elif isinstance(executor, concurrent.futures.ProcessPoolExecutor):
+        peaks = [_proc_peak_rss_mb(pid) for pid in list(getattr(executor, "_processes", None) or {})]
+    elif isinstance(executor, DaskExecutor):
+        peaks = list(executor.client.run(peak_rss_mb).values())
+    else:
+        peaks = []
+    return [peak for peak in peaks if peak is not None]
 
 
 def map_in_order(executor: Any, fn: Callable, items: Iterable) -> list:

@@ -731,6 +731,71 @@ class SegmentCuller:
         self.counts = np.concatenate(counts, axis=0)  # (S, n_heading_bins)
         self.counts_positive = bool(self.counts.all())  # every (station, bin) has candidates
 
+    # -- file form ----------------------------------------------------------
+    FILE_FORMAT = 1  # version of the file :meth:`save` writes; :meth:`load` reads only this one
+
+    def save(self, file, **extra):
+        """Write the built table to ``file`` (a path or a binary file object) as an uncompressed
+        ``.npz`` of plain arrays (no objects): the wall segments, the table and the runtime
+        parameters, and the caller's ``extra`` arrays beside them (:meth:`load` ignores those).
+        :meth:`load` gives a culler that casts the same rays."""
+        np.savez(
+            file, **extra,
+            format=np.array(self.FILE_FORMAT, dtype=np.int64),
+            seg_a=self.seg_a, seg_b=self.seg_b, table=self.table.astype(np.int64, copy=False),
+            max_range=np.array(self.max_range), fan_half_angle=np.array(self.fan_half_angle),
+            n_heading_bins=np.array(self.n_heading_bins, dtype=np.int64),
+            pad_neighbours=np.array(self.pad_neighbours, dtype=np.int64),
+            closed_stations=np.array(self.closed_stations),
+        )
+
+    @classmethod
+    def load(cls, file):
+        """A culler from a file of :meth:`save`, read with numpy only (``allow_pickle=False``).
+
+        Raises ``ValueError`` for a file that is not such a table (other format version, missing
+        or ill-shaped arrays, segment indices out of range); a damaged file raises too (a member's
+        CRC-32 does not match: ``zipfile.BadZipFile``, or ``OSError`` / ``EOFError``)."""
+        with np.load(file, allow_pickle=False) as data:
+            try:
+                version = int(data["format"])
+                if version != cls.FILE_FORMAT:
+                    raise ValueError(f"culler file format {version}, this version reads {cls.FILE_FORMAT}")
+                a, b = _segments(data["seg_a"], data["seg_b"])
+                table = np.asarray(data["table"]).astype(np.intp, copy=False)
+                max_range = _range(float(data["max_range"]))
+                fan_half_angle = float(data["fan_half_angle"])
+                nb = int(data["n_heading_bins"])
+                pad_neighbours = int(data["pad_neighbours"])
+                closed_stations = bool(data["closed_stations"])
+            except KeyError as error:
+                raise ValueError(f"culler file lacks {error}") from None
+        m = a.shape[0]
+        if table.ndim != 3 or table.shape[0] < 1 or table.shape[1] != nb or nb < 1:
+            raise ValueError(f"culler table must have shape (S, {nb}, K), got {table.shape}")
+        if table.size and (table.min() < -1 or table.max() >= m):
+            raise ValueError(f"culler table holds segment indices outside [-1, {m})")
+        valid = table >= 0
+        if np.any(valid[:, :, 1:] & ~valid[:, :, :-1]):
+            raise ValueError("culler table has candidates after its -1 padding")
+        self = cls.__new__(cls)
+        self.seg_a, self.seg_b = a, b
+        self.max_range = max_range
+        self.n_heading_bins = nb
+        self.fan_half_angle = fan_half_angle
+        self.pad_neighbours = pad_neighbours
+        self.closed_stations = closed_stations
+        self.bin_scale = nb / (2.0 * math.pi)
+        self._table = _SegTable(a, b)
+        self._ends = np.stack([a[:, 0] + 1j * a[:, 1], b[:, 0] + 1j * b[:, 1]])
+        self._fan_lhs = {}
+        self.n_stations = table.shape[0]
+        self.table = table
+        if m:
+            self.counts = valid.sum(axis=2)
+            self.counts_positive = bool(self.counts.all())
+        return self
+
     # -- runtime ------------------------------------------------------------
     @property
     def width(self):

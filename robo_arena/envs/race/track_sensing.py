@@ -11,6 +11,10 @@ rangefinders; 8 m stations, 16 heading bins) and one for rays of up to 50 m (the
 lasers; 6 m stations, 32 heading bins). The short one holds fewer candidates a fan (35 against
 47 on ``circuit``), so the lasers cost about a fifth less; the distances are the same, since
 both tables hold every segment a ray can hit first.
+
+The culling tables are built once per machine: :func:`robo_arena.sim.table_cache.segment_culler`
+keeps them in a file cache (``ROBO_ARENA_CACHE``, else the user's cache directory), so the
+workers of a process pool or a Dask cluster read the file instead of each building the table.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import numpy as np
 
 from robo_arena.envs.race.tracks import Track
 from robo_arena.sim.raycast import SegmentCuller
+from robo_arena.sim.table_cache import segment_culler
 
 LATERAL_SAMPLES = 5  # sample points across the track
 ALONG_SAMPLES = 3  # sampled centreline points per station (neighbour stations are added too)
@@ -86,7 +91,7 @@ class TrackSensing:
             picked = edges[np.linspace(0, len(edges) - 1, ALONG_SAMPLES).round().astype(int)]
             points = track.centreline[picked, None, :] + across[None, :, None] * normals[picked, None, :]
             stations[station] = points.reshape(-1, 2)
-        culler = SegmentCuller(self.seg_a, self.seg_b, stations, table.max_range, n_heading_bins=table.n_heading_bins)
+        culler = segment_culler(self.seg_a, self.seg_b, stations, table.max_range, n_heading_bins=table.n_heading_bins)
         return station_of_edge, culler
 
     def rangefinders(

@@ -42,7 +42,7 @@ import numpy as np
 
 from baselines.evaluation.race import RaceEvaluator
 from baselines.evaluation.runner import evaluate_population
-from robo_arena.bench.executors import make_executor, worker_peak_rss
+from robo_arena.bench.executors import DaskExecutor, make_executor, worker_peak_rss
 
 
 def genomes_that_drive(ev: RaceEvaluator, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -118,12 +118,27 @@ def _load() -> str:
         return "load average unknown"
 
 
+def _worker_cpu(executor) -> list[float]:
+    """CPU seconds used so far by each worker of ``executor`` (this process for serial)."""
+    if isinstance(executor, DaskExecutor):
+        return list(executor.client.run(time.process_time).values())
+    pids = list(getattr(executor, "_processes", None) or {})
+    if not pids:
+        return [time.process_time()]
+    try:
+        import psutil
+    except ImportError:
+        return []
+    return [sum(psutil.Process(pid).cpu_times()[:2]) for pid in pids]
+
+
 def time_executors(ev: RaceEvaluator, genomes: np.ndarray, args) -> None:
     """An 80-genome generation on each executor (see the module docstring)."""
     kinds = list(dict.fromkeys(["serial", *args.executors]))  # serial is the reference
     print(f"executors: {len(genomes)} genomes, k={args.k}, {args.workers} workers, {os.cpu_count()} cores; "
           f"before: {_load()}", flush=True)
     executors, results, times = {}, {}, {kind: [] for kind in kinds}
+    parent_cpu, busiest = {kind: [] for kind in kinds}, {kind: [] for kind in kinds}
     try:
         for kind in kinds:
             start = time.perf_counter()
@@ -132,9 +147,14 @@ def time_executors(ev: RaceEvaluator, genomes: np.ndarray, args) -> None:
             print(f"  {kind:8s} start-up and first generation {time.perf_counter() - start:6.2f} s", flush=True)
         for _ in range(args.repeats):
             for kind in kinds:
-                start = time.perf_counter()
+                before = _worker_cpu(executors[kind])
+                start, parent = time.perf_counter(), time.process_time()
                 results[kind] = evaluate_population(ev, genomes, 1, executors[kind])
                 times[kind].append(time.perf_counter() - start)
+                parent_cpu[kind].append(time.process_time() - parent)
+                after = _worker_cpu(executors[kind])
+                if before and len(after) == len(before):
+                    busiest[kind].append(max(b - a for a, b in zip(before, after)))
         peaks = {kind: worker_peak_rss(executors[kind]) for kind in kinds}
     finally:
         for executor in executors.values():
@@ -149,6 +169,12 @@ def time_executors(ev: RaceEvaluator, genomes: np.ndarray, args) -> None:
         print(f"  {kind:8s} {t:7.2f} s  {len(genomes) / t:7.1f} genomes/s  x{serial / t:.2f} serial"
               f"{'' if kind == 'serial' else ' (goal x1.7)'}  identical: {same}  peak RSS MB per "
               f"{'process' if kind == 'serial' else 'worker'}: {rss}")
+        if kind != "serial" and busiest[kind] and busiest["serial"]:
+            worker, parent = statistics.median(busiest[kind]), statistics.median(parent_cpu[kind])
+            serial_cpu = statistics.median(busiest["serial"])
+            print(f"           cpu s a generation: busiest worker {worker:.2f}, this process {parent:.2f}, serial "
+                  f"{serial_cpu:.2f}: x{serial_cpu / (worker + parent):.2f} serial with a core for every process "
+                  "(this process's work counted as if it never overlapped the workers')")
     print(f"executors: after: {_load()}", flush=True)
 
 

@@ -11,6 +11,15 @@
   ``client`` it uses that client; otherwise it starts :func:`local_cluster`, closed again on
   ``shutdown``.
 
+Every worker of the pool and of the local cluster runs one thread of numeric work: the
+thread-count variables of OpenMP, MKL, OpenBLAS and numba (:data:`THREAD_LIMITS`) are 1 in its
+environment and torch, where a worker has imported it, gets ``torch.set_num_threads(1)``, so
+that n workers on n cores do not each start a pool of n threads. The local cluster's workers
+get the variables before they start (Dask's ``distributed.nanny.pre-spawn-environ``); the
+pool's workers set them in their initializer (:func:`limit_worker_threads`), which is in time
+for what a task imports later (torch, numba's threads) but not for the BLAS that numpy has
+already loaded in a forked worker (its calls here are too small to be threaded).
+
 The local cluster listens on 127.0.0.1 only and serves no HTTP: the scheduler's and workers'
 HTTP routes are emptied and their HTTP listeners closed once the cluster is up (Dask always
 opens one, whatever ``dashboard_address`` says). Its scheduler port itself is plain TCP on
@@ -36,7 +45,18 @@ KINDS = ("serial", "process", "dask")
 DASK_INSTALL = 'pip install "robo-arena[distributed]"'
 NO_HTTP = {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}
 
+THREAD_LIMITS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                 "NUMBA_NUM_THREADS": "1"}
+
 log = logging.getLogger(__name__)
+
+
+def limit_worker_threads() -> None:
+    """Initializer of pool workers: one thread of numeric work (see the module docstring)."""
+    os.environ.update(THREAD_LIMITS)
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
 
 
 class SerialExecutor(concurrent.futures.Executor):
@@ -76,7 +96,8 @@ def local_cluster(n_workers: int | None = None):
     import dask
 
     distributed = _import_distributed()
-    with dask.config.set(NO_HTTP):
+    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **THREAD_LIMITS}
+    with dask.config.set({**NO_HTTP, "distributed.nanny.pre-spawn-environ": environ}):
         cluster = distributed.LocalCluster(
             host="127.0.0.1", n_workers=n_workers or 2, threads_per_worker=1, processes=True,
             dashboard_address="127.0.0.1:0",
@@ -154,7 +175,7 @@ def make_executor(kind: str = "serial", n_workers: int | None = None, client: An
         return SerialExecutor()
     if kind == "process":
         workers = n_workers or os.cpu_count() or 1
-        pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers)
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=limit_worker_threads)
         pool.n_workers = workers  # type: ignore[attr-defined]
         return pool
     return DaskExecutor(client, n_workers, scheduler)

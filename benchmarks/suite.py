@@ -18,7 +18,19 @@ rounds. Figures, in agent-steps per second (environment time only):
   car observed each step; and with ghost cars) against VMAS ``navigation`` (CPU, 128
   environments of 8 agents, random actions);
 * a scaling table: the batched race's microseconds per car-step from 1 to 128 races of 8
-  cars (8 to 1,024 cars) and 1 to 256 races of 1 car.
+  cars (8 to 1,024 cars) and 1 to 256 races of 1 car;
+* the executors: an 80-genome generation of ``benchmarks/evolution_speed.py`` (10 races of 8
+  driving cars, torcs sensors) through ``evaluate_population`` on the process pool and on a
+  local Dask cluster of 2 workers, against the serial executor, in genomes per second (wall
+  time; each executor started and warmed up before the clock starts). Each worker's peak RSS
+  is printed. The ratio needs 2 otherwise idle cores: on a loaded machine it is low;
+* PPO: the harness's ``ppo`` path (``PPO_DEFAULTS["race_v0"]``: 2 race_v0 copies of 8 cars
+  through ``ParallelEnvVecEnv``, MaskedPPO) against the same PPO on a trivial env with the same
+  spaces behind the same adapter (and on a VecEnv of plain arrays, PPO's cost alone), in live
+  agent-steps per second of this process's CPU time (one torch thread), one rollout and its
+  update a round (``benchmarks/ppo_throughput.py`` is the longer measurement).
+
+Every figure is printed with ``uptime``'s load average before and after the run.
 
 Without mpe2 or VMAS (``pip install mpe2 vmas``; VMAS needs torch) the absolute rates are
 printed and the ratio is marked missing. The full run writes ``results/benchmarks/suite.json``
@@ -145,6 +157,84 @@ def _batched_race(n_races: int, n_cars: int, steps: int, collisions: bool = True
     return run
 
 
+class _Closers(list):
+    """What the figures started (executors) and must shut down after the rounds."""
+
+    def close(self) -> None:
+        while self:
+            self.pop()()
+
+
+CLOSERS = _Closers()
+WORKER_RSS: dict[str, list[float]] = {}  # executor figure -> peak RSS (MB) of each worker
+
+
+def _generation(kind: str, steps: int, workers: int = 2):
+    """Genomes/s of an 80-genome generation on executor ``kind`` (serial, process, dask)."""
+    from evolution_speed import genomes_that_drive
+
+    from baselines.evaluation.race import RaceEvaluator
+    from baselines.evaluation.runner import evaluate_population
+    from robo_arena.bench.executors import make_executor, worker_peak_rss
+
+    if kind == "dask":
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            return None
+    evaluator = RaceEvaluator(k=8, sensors="torcs", actions="torcs", car_collisions=False, max_steps=steps,
+                              max_laps=100, stall_steps=0)
+    genomes = genomes_that_drive(evaluator, 80, np.random.default_rng(0))
+    executor = make_executor(kind, None if kind == "serial" else workers)
+    CLOSERS.append(executor.shutdown)
+    evaluate_population(evaluator, genomes, 0, executor)  # workers started, imports done, tables read
+    name = f"executor {kind}, 80 genomes"
+
+    def run():
+        start = time.perf_counter()
+        evaluate_population(evaluator, genomes, 1, executor)
+        rate = len(genomes) / (time.perf_counter() - start)
+        WORKER_RSS[name] = worker_peak_rss(executor)
+        return rate
+    return run
+
+
+def _ppo(variant: str):
+    """Live agent-steps per CPU second of PPO_DEFAULTS["race_v0"]'s PPO on ``variant``: "race"
+    (race_v0 copies behind ParallelEnvVecEnv, the ``ppo`` method's path), "trivial" (a trivial
+    env of the same spaces behind the same adapter) or "arrays" (a VecEnv of plain arrays)."""
+    try:
+        import stable_baselines3  # noqa: F401
+        import torch  # noqa: F401
+    except ImportError:
+        return None
+    from ppo_throughput import Measured, TrivialEnv, TrivialVecEnv
+
+    from baselines.ppo.config import default_config
+    from baselines.ppo.train import make_vec_env
+    from baselines.ppo.vec_env import ParallelEnvVecEnv
+
+    config = default_config("race_v0").replace(progress_bar=False)
+    if variant == "race":
+        vec_env = make_vec_env("race_v0", config)
+    else:
+        probe = race_v0.parallel_env(**config.env_kwargs)
+        n_cars, max_steps = len(probe.possible_agents), config.env_kwargs.get("max_steps", 3000)
+        spaces = probe.observation_space("car_0"), probe.action_space("car_0")
+        if variant == "trivial":
+            vec_env = ParallelEnvVecEnv([lambda: TrivialEnv(n_cars, *spaces, max_steps) for _ in range(config.n_envs)])
+        else:
+            vec_env = TrivialVecEnv(config.n_envs * n_cars, *spaces, max_steps)
+    measured = Measured(vec_env, config)
+    CLOSERS.append(vec_env.close)
+
+    def run():
+        measured.round()
+        last = measured.rounds[-1]
+        return last["live"] / last["cpu"]
+    return run
+
+
 def _vmas(n_envs: int, n_agents: int, steps: int):
     try:
         import torch
@@ -184,7 +274,19 @@ def _figures(quick: bool, steps: int) -> dict:
         "batched race 128 x 8, colliding": _batched_race(128, 8, batch_steps),
         "batched race 128 x 8, ghost cars": _batched_race(128, 8, batch_steps, collisions=False),
     }
+    generation_steps = 150 if quick else 600
+    for kind in ("serial", "process", "dask"):
+        figures[f"executor {kind}, 80 genomes"] = _generation(kind, generation_steps)
+    for variant, name in PPO_FIGURES.items():
+        figures[name] = _ppo(variant)
     return figures
+
+
+PPO_FIGURES = {  # _ppo variant -> figure
+    "race": "PPO ppo path, race_v0 2 x 8 cars (cpu)",
+    "trivial": "PPO trivial env, same adapter (cpu)",
+    "arrays": "PPO trivial arrays (cpu)",
+}
 
 
 GOALS = [  # (figure, peer, goal ratio)
@@ -199,6 +301,10 @@ GOALS = [  # (figure, peer, goal ratio)
     ("batched race 128 x 8, colliding", "VMAS navigation 128 x 8 (CPU, random)", 3.0),
     ("batched race 128 x 8, ghost cars", "VMAS navigation 128 x 8 (CPU, random)", 4.0),
     ("race_v0 8 cars, driving", "race_v0 8 cars, driving, numpy kernels", None),
+    ("executor process, 80 genomes", "executor serial, 80 genomes", 1.7),
+    ("executor dask, 80 genomes", "executor serial, 80 genomes", 1.7),
+    (PPO_FIGURES["race"], PPO_FIGURES["trivial"], 0.8),
+    (PPO_FIGURES["race"], PPO_FIGURES["arrays"], None),
 ]
 
 
@@ -267,19 +373,24 @@ def _markdown(result: dict) -> str:
         "absolute figures, across runs and machines.",
         "",
         f"Machine: {result['machine']}. Date: {result['date']}. Rounds: {result['repeats']}, "
-        f"{result['steps']} steps a figure.{' ' + result['note'] if result.get('note') else ''}",
+        f"{result['steps']} steps a figure. Load average (1, 5, 15 min) before the rounds "
+        f"{result['load']['before']}, after {result['load']['after']}."
+        f"{' ' + result['note'] if result.get('note') else ''}",
+        "",
+        "Rates are agent-steps per second, but the executors' (genomes per second of an 80-genome",
+        "generation, wall time) and PPO's (live agent-steps per second of the process's CPU time).",
         "",
         "## Goals (issue 25)",
         "",
-        "| figure | agent-steps/s | against | its agent-steps/s | ratio | goal |",
+        "| figure | rate | against | its rate | ratio | goal |",
         "|---|---:|---|---:|---:|---:|",
     ]
     for goal in result["goals"]:
         peer = goal["peer_rate"]
         ratio = "peer missing" if goal["ratio"] is None else f"{goal['ratio']:.2f}x"
         target = "" if goal["goal"] is None else f">= {goal['goal']:g}x"
-        lines.append(f"| {goal['figure']} | {goal['rate']:,.0f} | {goal['peer']} | "
-                     f"{'-' if peer is None else f'{peer:,.0f}'} | {ratio} | {target} |")
+        lines.append(f"| {goal['figure']} | {_rate(goal['rate'])} | {goal['peer']} | "
+                     f"{'-' if peer is None else _rate(peer)} | {ratio} | {target} |")
     lines += [
         "",
         "## Scaling of the batched race",
@@ -297,6 +408,23 @@ def _markdown(result: dict) -> str:
     lines += ["", f"![agent-steps/s and cost per car-step against the cars of the batch]({FIGURE_PATH.name})"]
     lines += [
         "",
+        "## Executors and worker memory",
+        "",
+        "An 80-genome generation (10 races of 8 driving cars, torcs sensors, "
+        "`benchmarks/evolution_speed.py`'s genomes) through `evaluate_population`, as `run_evolution`",
+        "runs it: one chunk of races a worker. The culling tables are read from the machine's file",
+        "cache (`ROBO_ARENA_CACHE`, see `docs/distributed.md`), so no worker builds them; every worker",
+        "runs one numeric thread. Peak RSS per worker (MB):",
+        "",
+    ]
+    for name, peaks in result.get("worker_rss_mb", {}).items():
+        lines.append(f"* {name}: {', '.join(f'{mb:.0f}' for mb in peaks) or 'n/a'}")
+    lines += [
+        "",
+        "The ratio to serial needs two otherwise idle cores; `python benchmarks/evolution_speed.py",
+        "--no-paths` prints it with each worker's CPU time, which tells the ratio the work would give",
+        "with a core for every process, and the load average.",
+        "",
         "## Compiled kernels",
         "",
         "The per-car numeric work of the race step (rays over the culling table, the tyre model, the",
@@ -309,6 +437,18 @@ def _markdown(result: dict) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _rate(rate: float) -> str:
+    """A rate for a table: whole numbers, or two decimals below 100 (genomes/s)."""
+    return f"{rate:,.0f}" if rate >= 100 else f"{rate:.2f}"
+
+
+def _load() -> str:
+    try:
+        return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "unknown"
 
 
 def main() -> None:
@@ -326,21 +466,34 @@ def main() -> None:
     for name, timer in timers.items():
         if timer is None:
             print(f"{name}: peer not installed (pip install mpe2 vmas) - its ratios are missing")
-    rates = _rounds(timers, repeats)
+    load_before = _load()
+    try:
+        rates = _rounds(timers, repeats)
+    finally:
+        CLOSERS.close()
+    load_after = _load()
+    print(f"load average (1, 5, 15 min): before {load_before}, after {load_after}")
+    for name, peaks in WORKER_RSS.items():
+        print(f"{name}: peak RSS per {'process' if 'serial' in name else 'worker'} "
+              f"{', '.join(f'{mb:.0f}' for mb in peaks) or 'n/a'} MB")
     goals = []
     for figure, peer, target in GOALS:
-        rate, peer_rate = rates[figure], rates.get(peer)
+        rate, peer_rate = rates.get(figure), rates.get(peer)
+        if rate is None:
+            print(f"{figure}: not measured (needs {'dask.distributed' if 'dask' in figure else 'stable-baselines3'})")
+            continue
         ratio = None if peer_rate is None else rate / peer_rate
         goals.append({"figure": figure, "rate": rate, "peer": peer, "peer_rate": peer_rate, "ratio": ratio, "goal": target})
         shown = "peer missing" if ratio is None else f"x{ratio:.2f}"
-        print(f"{figure:42s} {rate:12,.0f}   vs {peer:42s} {shown}" + ("" if target is None else f"   (goal x{target:g})"))
+        print(f"{figure:42s} {_rate(rate):>12s}   vs {peer:42s} {shown}" + ("" if target is None else f"   (goal x{target:g})"))
     print("scaling ...", flush=True)
     scaling = _scaling(args.quick, steps)
     for row in scaling:
         print(f"  {row['races']:4d} races x {row['cars_per_race']:2d} cars: {row['agent_steps_per_s']:10,.0f} agent-steps/s, "
               f"{row['us_per_car_step']:6.1f} us per car-step")
     result = {"machine": _machine(), "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-              "steps": steps, "repeats": repeats, "note": args.note, "rates": rates, "goals": goals, "scaling": scaling}
+              "steps": steps, "repeats": repeats, "note": args.note, "rates": rates, "goals": goals, "scaling": scaling,
+              "load": {"before": load_before, "after": load_after}, "worker_rss_mb": WORKER_RSS}
     if args.quick or args.no_write:
         return
     JSON_PATH.parent.mkdir(parents=True, exist_ok=True)

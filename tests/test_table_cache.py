@@ -259,3 +259,22 @@ def test_two_processes_building_at_once(cache):
     for table in tables:
         np.testing.assert_array_equal(table, built.table)
     _assert_same(SegmentCuller.load(_only_file(cache)), built)
+
+
+def test_cache_keeps_the_most_recently_used_tables(cache, monkeypatch):
+    monkeypatch.setattr(table_cache, "MAX_FILES", 2)
+    rings = [_ring(n) for n in (12, 13, 14)]
+    for ring in rings[:2]:
+        table_cache.segment_culler(*ring, 40.0, n_heading_bins=4)
+    first = table_cache._path(cache, table_cache.culler_key(*rings[0], 40.0, n_heading_bins=4))
+    second = table_cache._path(cache, table_cache.culler_key(*rings[1], 40.0, n_heading_bins=4))
+    import os
+
+    os.utime(second, (1.0, 1.0))  # long unused
+    table_cache.segment_culler(*rings[0], 40.0, n_heading_bins=4)  # a read touches the first
+    stale = cache / "segment-culler-dead-writer.tmp"
+    stale.write_bytes(b"half")
+    os.utime(stale, (1.0, 1.0))
+    table_cache.segment_culler(*rings[2], 40.0, n_heading_bins=4)
+    third = table_cache._path(cache, table_cache.culler_key(*rings[2], 40.0, n_heading_bins=4))
+    assert sorted(cache.iterdir()) == sorted([first, third])

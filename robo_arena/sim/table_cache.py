@@ -17,6 +17,11 @@ later run) then reads the file instead of building the table again.
   name, so two processes building at once each replace the file with a complete one and a
   reader never sees half a file. A directory that cannot be written costs the caching only
   (a warning, once), never the table.
+* Size: at most :data:`MAX_FILES` tables; after a write the least recently used ones beyond
+  that are deleted (a read touches its file), and so are temporary files that a killed writer
+  left more than an hour ago. Random tracks (a new geometry every episode) therefore cycle
+  through the cache instead of filling the disk; a file deleted while another process wants it
+  is simply built again.
 * Reading: ``np.load(allow_pickle=False)`` (nothing is unpickled), the members' CRC-32
   checked, the array shapes and index ranges checked, and the file's key and segments must be
   the ones asked for. Anything else (damaged, truncated, another version, a file of other
@@ -34,6 +39,7 @@ import logging
 import os
 import sys
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 
@@ -43,6 +49,8 @@ from robo_arena.sim import raycast
 from robo_arena.sim.raycast import SegmentCuller
 
 ENV_VAR = "ROBO_ARENA_CACHE"
+MAX_FILES = 64  # tables kept (a few MB each)
+STALE_TEMPORARY_S = 3600.0  # a temporary file this old belongs to a writer that died
 OFF = "off"
 APP = "robo_arena"
 
@@ -117,7 +125,32 @@ def _read(path: Path, key: str, seg_a, seg_b) -> SegmentCuller | None:
     except (OSError, EOFError, ValueError, zipfile.BadZipFile) as error:
         log.warning("culling table cache: %s is not a valid table (%s); building it again", path, error)
         return None
+    try:
+        os.utime(path)  # recently used: kept by _prune
+    except OSError:
+        pass
     return culler
+
+
+def _prune(directory: Path) -> None:
+    """Delete the least recently used tables beyond MAX_FILES and stale temporary files."""
+    try:
+        now = time.time()
+        tables, stale = [], []
+        for entry in os.scandir(directory):
+            if entry.name.startswith("segment-culler-"):
+                mtime = entry.stat().st_mtime
+                if entry.name.endswith(".npz"):
+                    tables.append((mtime, entry.path))
+                elif entry.name.endswith(".tmp") and now - mtime > STALE_TEMPORARY_S:
+                    stale.append(entry.path)
+        tables.sort(reverse=True)
+        for _, name in tables[MAX_FILES:]:
+            stale.append(name)
+        for name in stale:
+            os.unlink(name)
+    except OSError:  # another process pruned first, or the directory went away: nothing to keep
+        pass
 
 
 def _write(directory: Path, path: Path, key: str, culler: SegmentCuller) -> None:
@@ -134,6 +167,7 @@ def _write(directory: Path, path: Path, key: str, culler: SegmentCuller) -> None
             file.flush()
             os.fsync(file.fileno())
         os.replace(temporary, path)
+        _prune(directory)
     except OSError as error:
         _warn_unwritable(directory, error)
         try:

@@ -14,7 +14,12 @@ Two slot layouts, each with its own trivial baselines, all in one process:
      ``--spare-copies M`` (slot recycling: M extra env copies start new episodes in the slots
      of cars that have crashed; episodes are not shortened) and ``--reset-below K`` (early
      reset: a copy resets once fewer than K of its 8 cars are running, the rest truncated);
-   * :class:`RaceVecEnv` (``batched=True``: the 2 copies as 2 races of one simulation).
+   * :class:`RaceVecEnv` (``batched=True``: the 2 copies as 2 races of one simulation);
+   * ``race_v0 replayed (env free)`` (``--replay N``, default 4; 0 skips it): N rollouts of the
+     default adapter's race, recorded from the start of a training run (observations, rewards,
+     dones, infos and live masks) and replayed whatever PPO's actions are: PPO's own cost on the
+     race's data, waiting slots included, with an env and adapter that cost nothing, i.e. the
+     most any speed-up of race_v0's step or of the adapter could give this layout.
    ``--no-default-layout`` skips it.
 2. ``--batched-races R`` copies (default 16; 0 skips the layout) as R races of one simulation
    (``batched=True, n_envs=R``, ``n_steps=--batched-n-steps``, default 128: 16384 rows a
@@ -66,7 +71,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from baselines.ppo.config import default_config
 from baselines.ppo.masked import live_mask
@@ -158,6 +163,76 @@ class TrivialVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None):
         return [False] * self.num_envs
+
+
+class RecordingVecEnv(VecEnvWrapper):
+    """Passes a VecEnv through and keeps every step's outputs and live mask (for :class:`ReplayVecEnv`)."""
+
+    def __init__(self, venv: VecEnv):
+        super().__init__(venv)
+        self.first_obs = None
+        self.steps: list[tuple] = []
+
+    def reset(self):
+        obs = self.venv.reset()
+        self.first_obs = obs.copy() if self.first_obs is None else self.first_obs
+        return obs
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        self.steps.append((obs.copy(), rewards.copy(), dones.copy(), [dict(info) for info in infos],
+                           live_mask(self.venv).copy()))
+        return obs, rewards, dones, infos
+
+
+class ReplayVecEnv(VecEnv):
+    """A recorded run's outputs (observations, rewards, dones, infos, live masks), step after
+    step and round again, whatever the actions: PPO's cost on the race's data with an env that
+    costs nothing (the bound on what a faster env could give)."""
+
+    def __init__(self, recording: RecordingVecEnv):
+        super().__init__(recording.num_envs, recording.observation_space, recording.action_space)
+        self._first, self._steps, self._next = recording.first_obs, recording.steps, 0
+        self.step_live = np.ones(self.num_envs, dtype=bool)
+
+    def reset(self):
+        self.step_live = np.ones(self.num_envs, dtype=bool)
+        return self._first.copy()
+
+    def step_async(self, actions):
+        pass
+
+    def step_wait(self):
+        obs, rewards, dones, infos, live = self._steps[self._next]
+        self._next = (self._next + 1) % len(self._steps)
+        self.step_live = live
+        return obs.copy(), rewards.copy(), dones.copy(), [dict(info) for info in infos]
+
+    def close(self):
+        pass
+
+    def get_attr(self, attr_name, indices=None):
+        if attr_name == "render_mode":
+            return [None] * self.num_envs
+        raise AttributeError(attr_name)
+
+    def set_attr(self, attr_name, value, indices=None):
+        raise AttributeError(attr_name)
+
+    def env_method(self, method_name, *args, indices=None, **kwargs):
+        raise AttributeError(method_name)
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * self.num_envs
+
+
+def record_race(config, rollouts: int) -> RecordingVecEnv:
+    """``rollouts`` rollouts of PPO on the default race_v0 path, recorded from the start of training."""
+    recording = RecordingVecEnv(make_vec_env("race_v0", config))
+    model = build_model(recording, config)
+    model.learn(total_timesteps=rollouts * config.n_steps * recording.num_envs)
+    recording.close()
+    return recording
 
 
 class LiveCounter(BaseCallback):
@@ -270,6 +345,9 @@ def main() -> None:
     parser.add_argument("--car-restarts", action=argparse.BooleanOptionalAction, default=True,
                         help="also time the second layout with restart='car' (each car restarts as soon as it "
                              "ends); --no-car-restarts skips it")
+    parser.add_argument("--replay", type=int, default=4,
+                        help="also time PPO on a replay of this many recorded rollouts of the default layout's "
+                             "race (the env costing nothing: the bound a faster env could reach; 0: skip; default 4)")
     parser.add_argument("--default-layout", action=argparse.BooleanOptionalAction, default=True,
                         help="time the first layout (PPO_DEFAULTS: 2 copies x 8 cars); --no-default-layout skips it")
     args = parser.parse_args()
@@ -294,6 +372,9 @@ def main() -> None:
         default_variants[f"race_v0 reset_below={args.reset_below}"] = (
             lambda cfg: make_vec_env("race_v0", cfg, reset_below=args.reset_below))
     default_variants["race_v0 batched (RaceVecEnv)"] = lambda cfg: make_vec_env("race_v0", cfg.replace(batched=True))
+    if args.replay and args.default_layout:
+        recorded = record_race(config, args.replay)
+        default_variants["race_v0 replayed (env free)"] = lambda cfg: ReplayVecEnv(recorded)
     layouts = {}
     if args.default_layout:
         layouts[f"{config.n_envs} copies x {n_cars} cars, n_steps {config.n_steps}"] = (config, default_variants)

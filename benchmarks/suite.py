@@ -28,7 +28,9 @@ rounds. Figures, in agent-steps per second (environment time only):
   through ``ParallelEnvVecEnv``, MaskedPPO) against the same PPO on a trivial env with the same
   spaces behind the same adapter (and on a VecEnv of plain arrays, PPO's cost alone), in live
   agent-steps per second of this process's CPU time (one torch thread), one rollout and its
-  update a round (``benchmarks/ppo_throughput.py`` is the longer measurement).
+  update a round (``benchmarks/ppo_throughput.py`` is the longer measurement); the full run also
+  times PPO on a replay of two recorded rollouts of that race (the env and adapter costing
+  nothing: the most a faster race_v0 step could give the ``ppo`` path).
 
 Every figure is printed with ``uptime``'s load average before and after the run.
 
@@ -208,7 +210,7 @@ def _ppo(variant: str):
         import torch  # noqa: F401
     except ImportError:
         return None
-    from ppo_throughput import Measured, TrivialEnv, TrivialVecEnv
+    from ppo_throughput import Measured, ReplayVecEnv, TrivialEnv, TrivialVecEnv, record_race
 
     from baselines.ppo.config import default_config
     from baselines.ppo.train import make_vec_env
@@ -217,6 +219,8 @@ def _ppo(variant: str):
     config = default_config("race_v0").replace(progress_bar=False)
     if variant == "race":
         vec_env = make_vec_env("race_v0", config)
+    elif variant == "replay":
+        vec_env = ReplayVecEnv(record_race(config, 2))
     else:
         probe = race_v0.parallel_env(**config.env_kwargs)
         n_cars, max_steps = len(probe.possible_agents), config.env_kwargs.get("max_steps", 3000)
@@ -278,7 +282,8 @@ def _figures(quick: bool, steps: int) -> dict:
     for kind in ("serial", "process", "dask"):
         figures[f"executor {kind}, 80 genomes"] = _generation(kind, generation_steps)
     for variant, name in PPO_FIGURES.items():
-        figures[name] = _ppo(variant)
+        if variant != "replay" or not quick:
+            figures[name] = _ppo(variant)
     return figures
 
 
@@ -286,6 +291,7 @@ PPO_FIGURES = {  # _ppo variant -> figure
     "race": "PPO ppo path, race_v0 2 x 8 cars (cpu)",
     "trivial": "PPO trivial env, same adapter (cpu)",
     "arrays": "PPO trivial arrays (cpu)",
+    "replay": "PPO ppo path, race replayed, env free (cpu)",  # full run only: the bound of a faster env
 }
 
 
@@ -305,6 +311,7 @@ GOALS = [  # (figure, peer, goal ratio)
     ("executor dask, 80 genomes", "executor serial, 80 genomes", 1.7),
     (PPO_FIGURES["race"], PPO_FIGURES["trivial"], 0.8),
     (PPO_FIGURES["race"], PPO_FIGURES["arrays"], None),
+    (PPO_FIGURES["replay"], PPO_FIGURES["trivial"], None),
 ]
 
 
@@ -480,7 +487,8 @@ def main() -> None:
     for figure, peer, target in GOALS:
         rate, peer_rate = rates.get(figure), rates.get(peer)
         if rate is None:
-            print(f"{figure}: not measured (needs {'dask.distributed' if 'dask' in figure else 'stable-baselines3'})")
+            if figure in timers:
+                print(f"{figure}: not measured (needs {'dask.distributed' if 'dask' in figure else 'stable-baselines3'})")
             continue
         ratio = None if peer_rate is None else rate / peer_rate
         goals.append({"figure": figure, "rate": rate, "peer": peer, "peer_rate": peer_rate, "ratio": ratio, "goal": target})

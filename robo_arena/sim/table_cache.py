@@ -119,7 +119,7 @@ def _read(path: Path, key: str, seg_a, seg_b) -> SegmentCuller | None:
         if stored != key:
             raise ValueError("the file's key is not the one asked for")
         culler = SegmentCuller.load(path)
-        a, b = raycast._segments(seg_a, seg_b)
+        a, b = np.asarray(seg_a, dtype=np.float64), np.asarray(seg_b, dtype=np.float64)
         if not (np.array_equal(culler.seg_a, a) and np.array_equal(culler.seg_b, b)):
             raise ValueError("the file's wall segments are not the ones asked for")
     except (OSError, EOFError, ValueError, zipfile.BadZipFile) as error:

@@ -1,6 +1,7 @@
 """Evaluation speed of one race generation: single-race loop versus all races batched.
 
-Run: ``python benchmarks/evolution_speed.py [--genomes 80] [--k 8] [--repeats 3] [--steps 600]``
+Run: ``python benchmarks/evolution_speed.py [--genomes 80] [--k 8] [--repeats 3] [--steps 600]
+[--executors serial process dask] [--workers 2] [--no-paths]``
 
 An 80-genome generation with k = 8 cars a race (10 races) on `circuit`, seed 000's controller
 (FeedForward(60, (10,), 5), torcs sensors, manual gearbox). To time racing rather than

@@ -33,6 +33,7 @@ cost a cache saves is the build (seconds and a peak of hundreds of MB a process)
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import logging
@@ -74,6 +75,7 @@ def cache_dir() -> Path | None:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / APP
 
 
+@functools.lru_cache(maxsize=1)
 def _source_digest() -> bytes:
     try:
         text = inspect.getsource(raycast)

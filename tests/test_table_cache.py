@@ -278,3 +278,23 @@ def test_cache_keeps_the_most_recently_used_tables(cache, monkeypatch):
     table_cache.segment_culler(*rings[2], 40.0, n_heading_bins=4)
     third = table_cache._path(cache, table_cache.culler_key(*rings[2], 40.0, n_heading_bins=4))
     assert sorted(cache.iterdir()) == sorted([first, third])
+
+
+@pytest.mark.parametrize("change", [
+    {"format": np.array(2)},  # another file format version
+    {"format": np.array([1, 1])},  # not a scalar
+    {"table": np.zeros((3, 3), dtype=np.int64)},  # not (S, bins, K)
+    {"table": np.full((12, 8, 4), 999, dtype=np.int64)},  # indices past the walls
+    {"n_heading_bins": np.array(5)},  # does not match the table
+])
+def test_file_with_wrong_contents_is_rebuilt(cache, change):
+    table_cache.segment_culler(*RING, 40.0, n_heading_bins=8)
+    path = _only_file(cache)
+    arrays = dict(np.load(path, allow_pickle=False))
+    arrays.update(change)
+    with open(path, "wb") as file:
+        np.savez(file, **arrays)
+    with pytest.raises((ValueError, TypeError)):
+        SegmentCuller.load(path)
+    _assert_same(table_cache.segment_culler(*RING, 40.0, n_heading_bins=8),
+                 SegmentCuller(*RING, 40.0, n_heading_bins=8))

@@ -124,7 +124,7 @@ def _read(path: Path, key: str, seg_a, seg_b) -> SegmentCuller | None:
         a, b = np.asarray(seg_a, dtype=np.float64), np.asarray(seg_b, dtype=np.float64)
         if not (np.array_equal(culler.seg_a, a) and np.array_equal(culler.seg_b, b)):
             raise ValueError("the file's wall segments are not the ones asked for")
-    except (OSError, EOFError, ValueError, zipfile.BadZipFile) as error:
+    except (OSError, EOFError, ValueError, TypeError, IndexError, zipfile.BadZipFile) as error:
         log.warning("culling table cache: %s is not a valid table (%s); building it again", path, error)
         return None
     try:
@@ -136,9 +136,9 @@ def _read(path: Path, key: str, seg_a, seg_b) -> SegmentCuller | None:
 
 def _prune(directory: Path) -> None:
     """Delete the least recently used tables beyond MAX_FILES and stale temporary files."""
+    now = time.time()
+    tables, stale = [], []
     try:
-        now = time.time()
-        tables, stale = [], []
         for entry in os.scandir(directory):
             if entry.name.startswith("segment-culler-"):
                 mtime = entry.stat().st_mtime
@@ -146,13 +146,15 @@ def _prune(directory: Path) -> None:
                     tables.append((mtime, entry.path))
                 elif entry.name.endswith(".tmp") and now - mtime > STALE_TEMPORARY_S:
                     stale.append(entry.path)
-        tables.sort(reverse=True)
-        for _, name in tables[MAX_FILES:]:
-            stale.append(name)
-        for name in stale:
+    except OSError:  # the directory went away: nothing to keep
+        return
+    tables.sort(reverse=True)
+    stale += [name for _, name in tables[MAX_FILES:]]
+    for name in stale:
+        try:
             os.unlink(name)
-    except OSError:  # another process pruned first, or the directory went away: nothing to keep
-        pass
+        except OSError:  # another process pruned it first
+            pass
 
 
 def _write(directory: Path, path: Path, key: str, culler: SegmentCuller) -> None:

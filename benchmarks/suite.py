@@ -19,7 +19,8 @@ rounds. Figures, in agent-steps per second (environment time only):
   environments of 8 agents, random actions);
 * a scaling table: the batched race's microseconds per car-step from 1 to 128 races of 8
   cars (8 to 1,024 cars) and 1 to 256 races of 1 car;
-* the executors: an 80-genome generation of ``benchmarks/evolution_speed.py`` (10 races of 8
+* (in rounds of their own after those, so that no worker process is alive beside the figures
+  above) the executors: an 80-genome generation of ``benchmarks/evolution_speed.py`` (10 races of 8
   driving cars, torcs sensors) through ``evaluate_population`` on the process pool and on a
   local Dask cluster of 2 workers, against the serial executor, in genomes per second (wall
   time; each executor started and warmed up before the clock starts). Each worker's peak RSS
@@ -28,7 +29,8 @@ rounds. Figures, in agent-steps per second (environment time only):
   through ``ParallelEnvVecEnv``, MaskedPPO) against the same PPO on a trivial env with the same
   spaces behind the same adapter (and on a VecEnv of plain arrays, PPO's cost alone), in live
   agent-steps per second of this process's CPU time (one torch thread), one rollout and its
-  update a round (``benchmarks/ppo_throughput.py`` is the longer measurement); the full run also
+  update a round (``--quick``: rollouts of 64 steps instead of 256; ``benchmarks/ppo_throughput.py``
+  is the longer measurement); the full run also
   times PPO on a replay of two recorded rollouts of that race (the env and adapter costing
   nothing: the most a faster race_v0 step could give the ``ppo`` path).
 
@@ -201,7 +203,7 @@ def _generation(kind: str, steps: int, workers: int = 2):
     return run
 
 
-def _ppo(variant: str):
+def _ppo(variant: str, n_steps: int | None = None):
     """Live agent-steps per CPU second of PPO_DEFAULTS["race_v0"]'s PPO on ``variant``: "race"
     (race_v0 copies behind ParallelEnvVecEnv, the ``ppo`` method's path), "trivial" (a trivial
     env of the same spaces behind the same adapter) or "arrays" (a VecEnv of plain arrays)."""
@@ -217,6 +219,8 @@ def _ppo(variant: str):
     from baselines.ppo.vec_env import ParallelEnvVecEnv
 
     config = default_config("race_v0").replace(progress_bar=False)
+    if n_steps is not None:
+        config = config.replace(n_steps=n_steps)
     if variant == "race":
         vec_env = make_vec_env("race_v0", config)
     elif variant == "replay":
@@ -278,13 +282,18 @@ def _figures(quick: bool, steps: int) -> dict:
         "batched race 128 x 8, colliding": _batched_race(128, 8, batch_steps),
         "batched race 128 x 8, ghost cars": _batched_race(128, 8, batch_steps, collisions=False),
     }
-    generation_steps = 150 if quick else 600
-    for kind in ("serial", "process", "dask"):
-        figures[f"executor {kind}, 80 genomes"] = _generation(kind, generation_steps)
-    for variant, name in PPO_FIGURES.items():
-        if variant != "replay" or not quick:
-            figures[name] = _ppo(variant)
     return figures
+
+
+def _executor_figures(quick: bool) -> dict:
+    """The executors' figures, set up (workers started) only when their rounds come."""
+    steps = 150 if quick else 600
+    return {f"executor {kind}, 80 genomes": _generation(kind, steps) for kind in ("serial", "process", "dask")}
+
+
+def _ppo_figures(quick: bool) -> dict:
+    n_steps = 64 if quick else None  # quick: rollouts of 64 steps a slot, a quarter of the default's
+    return {name: _ppo(variant, n_steps) for variant, name in PPO_FIGURES.items() if variant != "replay" or not quick}
 
 
 PPO_FIGURES = {  # _ppo variant -> figure
@@ -487,10 +496,16 @@ def main() -> None:
         if timer is None:
             print(f"{name}: peer not installed (pip install mpe2 vmas) - its ratios are missing")
     load_before = _load()
-    try:
-        rates = _rounds(timers, repeats)
-    finally:
-        CLOSERS.close()
+    rates = _rounds(timers, repeats)
+    for group, make in (("executors", _executor_figures), ("PPO", _ppo_figures)):
+        # each group in rounds of its own, so that no worker or model is alive beside the others
+        print(f"{group}: setting up ...", flush=True)
+        try:
+            group_timers = make(args.quick)
+            timers.update(group_timers)
+            rates.update(_rounds(group_timers, repeats))
+        finally:
+            CLOSERS.close()
     load_after = _load()
     print(f"load average (1, 5, 15 min): before {load_before}, after {load_after}")
     for name, peaks in WORKER_RSS.items():

@@ -16,7 +16,7 @@ from robo_arena import race_v0
         (dict(action_type="joystick"), ValueError, ["action_type", "continuous", "discrete"]),
         (dict(sensors="lidar"), ValueError, ["sensors", "torcs", "lasers7"]),
         (dict(crash="bounce"), ValueError, ["crash", "destroy", "damage"]),
-        (dict(damage_model="torcs"), ValueError, ["damage_model", "torcs", "threshold", "impulse"]),
+        (dict(damage_model="crumple"), ValueError, ["damage_model", "crumple", "threshold", "impulse", "torcs"]),
         (dict(reward="speed"), ValueError, ["reward", "progress", "kth"]),
         (dict(start="pole"), ValueError, ["start", "grid", "spread"]),
         (dict(max_steps=0), ValueError, ["max_steps"]),

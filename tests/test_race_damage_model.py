@@ -1,5 +1,6 @@
-"""race_v0's ``damage_model``: "threshold" (the default, every published trajectory) and
-"impulse" (every contact's impulse costs damage, so riding a wall does)."""
+"""race_v0's ``damage_model``: "threshold" (the default, every published trajectory),
+"impulse" (every contact's impulse costs damage, so riding a wall does) and "torcs" (TORCS's
+rules, tests/test_race_damage_torcs.py)."""
 
 import pytest
 
@@ -31,7 +32,7 @@ def test_default_is_the_threshold_model():
     assert race_v0.parallel_env().unwrapped.config.damage_model == "threshold"
 
 
-@pytest.mark.parametrize("damage_model", ["threshold", "impulse"])
+@pytest.mark.parametrize("damage_model", ["threshold", "impulse", "torcs"])
 def test_a_clean_lap_costs_no_damage(damage_model):
     (info,) = _race(damage_model, flat_out=False)
     assert info["finished"] and info["damage"] == 0.0
@@ -53,10 +54,10 @@ def test_impulse_damage_is_the_summed_contact_impulse(monkeypatch):
     seen = []
     original = simulation.RaceSimulation._handle_contacts
 
-    def spy(self):
+    def spy(self, *args):
         for log in self.contacts:
             seen.extend(contact.impulse for contact in log.contacts)
-        return original(self)
+        return original(self, *args)
 
     monkeypatch.setattr(simulation.RaceSimulation, "_handle_contacts", spy)
     (info,) = _race("impulse", flat_out=True)
@@ -66,7 +67,8 @@ def test_impulse_damage_is_the_summed_contact_impulse(monkeypatch):
 
 
 def test_bad_damage_model_names_the_argument_and_the_choices():
-    with pytest.raises(ValueError, match=r"damage_model='torcs' is not allowed; allowed: one of 'threshold', 'impulse'"):
-        race_v0.parallel_env(damage_model="torcs")
+    with pytest.raises(ValueError, match=r"damage_model='crumple' is not allowed; allowed: one of 'threshold', "
+                                         r"'impulse', 'torcs'"):
+        race_v0.parallel_env(damage_model="crumple")
     with pytest.raises(ValueError, match="damage_model"):
         race_v0.parallel_env(damage_model=None)

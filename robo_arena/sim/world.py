@@ -78,6 +78,13 @@ class Contact:
     ``category_a`` / ``category_b`` their shapes' categories, and ``impulse`` the magnitude
     of the collision impulse (N s) that the solver applied in that step (0 for a sensor-only
     or ignored contact).
+
+    A log built with ``geometry=True`` also fills in the arbiter's geometry: ``normal`` (the
+    unit collision normal, from shape a towards shape b), ``points`` (one ``(point_a,
+    point_b)`` pair of world points per contact point, on shape a's and shape b's surface),
+    ``restitution`` (the pair's elasticity, the product of the shapes') and ``shapes`` (shape a
+    and shape b, e.g. to read a wall segment's own normal). Otherwise they keep their defaults
+    (None, empty, None, None).
     """
 
     body_a: pymunk.Body
@@ -85,6 +92,10 @@ class Contact:
     category_a: int
     category_b: int
     impulse: float
+    normal: tuple[float, float] | None = None
+    points: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
+    restitution: float | None = None
+    shapes: tuple[pymunk.Shape, pymunk.Shape] | None = None
 
 
 class ContactLog:
@@ -93,13 +104,18 @@ class ContactLog:
     Registers one ``post_solve`` callback per category pair, once, when constructed (no
     per-reset handler leak: build the log together with its space). ``post_solve`` runs on
     every step in which the shapes touch, so a resting contact is seen on each step, which
-    is what damage and destroy rules need.
+    is what damage and destroy rules need. With ``geometry=True`` each :class:`Contact` also
+    holds the arbiter's normal, contact points, restitution and shapes (read in ``post_solve``: the
+    points and normal are those the solver used; the bodies' velocities there are already
+    the solved ones, so a rule that needs the velocities of approach takes them from what
+    the simulation set before the step).
     """
 
-    def __init__(self, space: pymunk.Space, pairs: list[tuple[int, int]]):
+    def __init__(self, space: pymunk.Space, pairs: list[tuple[int, int]], geometry: bool = False):
         self.contacts: list[Contact] = []
+        record = self._record_with_geometry if geometry else self._record
         for category_a, category_b in pairs:
-            space.on_collision(category_a, category_b, post_solve=self._record)
+            space.on_collision(category_a, category_b, post_solve=record)
 
     def _record(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         shape_a, shape_b = arbiter.shapes
@@ -111,6 +127,26 @@ class ContactLog:
                 shape_a.collision_type,
                 shape_b.collision_type,
                 float(np.hypot(impulse.x, impulse.y)),
+            )
+        )
+
+    def _record_with_geometry(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        shape_a, shape_b = arbiter.shapes
+        impulse = arbiter.total_impulse
+        point_set = arbiter.contact_point_set
+        normal = point_set.normal
+        self.contacts.append(
+            Contact(
+                shape_a.body,
+                shape_b.body,
+                shape_a.collision_type,
+                shape_b.collision_type,
+                float(np.hypot(impulse.x, impulse.y)),
+                (float(normal.x), float(normal.y)),
+                tuple(((float(p.point_a.x), float(p.point_a.y)), (float(p.point_b.x), float(p.point_b.y)))
+                      for p in point_set.points),
+                float(arbiter.restitution),
+                (shape_a, shape_b),
             )
         )
 

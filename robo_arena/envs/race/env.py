@@ -103,7 +103,11 @@ class RaceEnv(SimulationEnv):
     per N s of a contact's impulse above 600 N s in one physics sub-step (a 10 m/s head-on wall
     hit is about 600; pressing on a wall through a curve mostly costs nothing);
     ``damage_model="impulse"``: 0.1 points per N s of every contact's impulse (TORCS's factor
-    for car-car impulses), so riding a wall costs its force times its duration. It also terminates, with ``info["finished"] = True``, after
+    for car-car impulses), so riding a wall costs its force times its duration;
+    ``damage_model="torcs"``: TORCS's rules (:mod:`robo_arena.envs.race.damage`), whole points
+    from the speed of approach each physics sub-step: a wall corner ``int(10 * 0.5 * d**2)``,
+    ``d = (v . n)**2 / max(1, |v|)``, a car-car hit 0.1 (x 1.5 at the nose) x its impulse, so
+    pushing on a wall costs nothing and one hard hit hundreds. It also terminates, with ``info["finished"] = True``, after
     ``max_laps`` laps. All remaining agents are *truncated* after ``max_cycles`` steps.
     With ``stall_distance=d`` (metres; default None: off) a car that gains less than ``d`` m
     along the centreline in ``stall_seconds`` (5 s; checked every ``stall_seconds`` of the car's
@@ -129,7 +133,7 @@ class RaceEnv(SimulationEnv):
     ``n_cars`` (1-16, default 4), ``track`` ("circuit", "oval", "random", "kth_circuit", "a_speedway" or a Track),
     ``action_type`` ("continuous", "discrete"), ``gearbox`` ("automatic", "manual"),
     ``sensors`` ("torcs", "lasers7"), ``sensor_noise`` (0), ``crash`` ("destroy", "damage"),
-    ``car_collisions`` (True), ``max_damage`` (10000), ``damage_model`` ("threshold", "impulse"),
+    ``car_collisions`` (True), ``max_damage`` (10000), ``damage_model`` ("threshold", "impulse", "torcs"),
     ``max_laps`` (3), ``max_cycles`` (3000; alias
     ``max_steps``, passing both is an error),
     ``start`` ("grid", "spread"), ``reward`` ("progress", "kth"), ``control_hz`` (20),

@@ -33,6 +33,7 @@ import numpy as np
 import pymunk
 
 from robo_arena.envs.race import kernels, sensors
+from robo_arena.envs.race.damage import torcs_damage
 from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.kinematic import KinematicCars, kinematic_turn_and_accel
@@ -291,7 +292,8 @@ class RaceSimulation:
             self.spaces.append(space)
             cars_per_space.append(len(self.bodies) - sum(cars_per_space))
         self.body_index = {body: i for i, body in enumerate(self.bodies)}
-        self.contacts = [ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)]) for space in self.spaces]
+        geometry = config.damage_model == "torcs"  # its rules need each arbiter's normal and points
+        self.contacts = [ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)], geometry) for space in self.spaces]
         self.states = BodyStates(self.spaces, cars_per_space)  # rows in car order, space after space
 
     def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None,
@@ -372,7 +374,7 @@ class RaceSimulation:
                 space.step(dt)
             if not any(log.contacts for log in self.contacts):
                 continue
-            touched = self._handle_contacts()
+            touched = self._handle_contacts(new_state)
             if touched.any():
                 contact_now |= touched
                 newly_dead = self._apply_crash_rule(touched) & self.alive
@@ -418,10 +420,19 @@ class RaceSimulation:
             self.bodies[index].angle = float(heading[index])
         return velocity
 
-    def _handle_contacts(self) -> np.ndarray:
-        """Mark the cars that touched something in the last physics step; add damage."""
+    def _handle_contacts(self, velocities: np.ndarray) -> np.ndarray:
+        """Mark the cars that touched something in the last physics step; add damage.
+        ``velocities`` (n, 3): the ``vx, vy, omega`` set before that step (damage_model="torcs")."""
         touched = np.zeros(self.n, bool)
         contacts = [contact for log in self.contacts for contact in log.drain()]  # space after space
+        if self.config.damage_model == "torcs":
+            for contact in contacts:
+                for body in (contact.body_a, contact.body_b):
+                    index = self.body_index.get(body)
+                    if index is not None and self.alive[index]:
+                        touched[index] = True
+            self.damage += torcs_damage(contacts, self.body_index, self.bodies, velocities, self.alive)
+            return touched
         impulse_model = self.config.damage_model == "impulse"
         for contact in contacts:
             for body in (contact.body_a, contact.body_b):

@@ -1,18 +1,27 @@
-"""The damage figures of docs/envs/race.md's damage-model table:
-``python docs/envs/measure_damage_models.py`` (a minute or two).
+"""The damage figures of docs/envs/race.md's damage-model tables:
+``python docs/envs/measure_damage_models.py [MODEL ...]`` (every model by default; a few minutes
+a model).
 
-Drives BBR cars on ``a_speedway`` and ``oval`` (seed 0, one lap, ``crash="damage"``) under both
-damage models: as they are, without their brake, and flat out (full throttle, no brake: the car
-rides the walls through the curves), and prints each car's damage, whether it finished and its
-race distance.
+Drives BBR cars on ``a_speedway`` and ``oval`` (seed 0, one lap, ``crash="damage"``) under the
+damage models named (``threshold``, ``impulse``, ``torcs``): as they are, without their brake,
+and flat out (full throttle, no brake: the car rides the walls through the curves), and prints
+each car's damage, whether it finished and its race distance; then BBR cars with sensor noise,
+k cars a race, and one BBR car whose brake is scaled down.
 """
 
 import os
+import sys
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 from robo_arena import race_v0  # noqa: E402
+from robo_arena.envs.race.config import DAMAGE_MODELS  # noqa: E402
 from robo_arena.envs.race.heuristic import RaceBBR  # noqa: E402
+
+MODELS = tuple(sys.argv[1:]) or DAMAGE_MODELS
+for name in MODELS:
+    if name not in DAMAGE_MODELS:
+        raise SystemExit(f"damage model {name!r} is not one of {', '.join(DAMAGE_MODELS)}")
 
 
 def race(track: str, damage_model: str, driving: str, n_cars: int = 1) -> list[dict]:
@@ -36,7 +45,7 @@ print("| track | driver | cars | damage_model | damage | finished | race distanc
 print("|---|---|---|---|---|---|---|")
 for track in ("a_speedway", "oval"):
     for driving, n_cars in (("BBR", 1), ("BBR", 8), ("no brake", 1), ("flat out", 1)):
-        for model in ("threshold", "impulse"):
+        for model in MODELS:
             infos = race(track, model, driving, n_cars)
             damage = ", ".join(f"{info['damage']:.0f}" for info in infos)
             finished = sum(info["finished"] for info in infos)
@@ -49,7 +58,7 @@ print()
 print("| cars a race | damage_model | finishers (of 3 races) | finishers' damage: median, max |")
 print("|---|---|---|---|")
 for n_cars in (1, 2, 4, 8, 10, 16):
-    for model in ("threshold", "impulse"):
+    for model in MODELS:
         damage, finishers, cars = [], 0, 0
         for seed in range(3):
             env = race_v0.parallel_env(n_cars=n_cars, track="a_speedway", crash="damage", damage_model=model,
@@ -73,7 +82,7 @@ print()
 print("| brake scale | damage_model | damage | finished | lap time (s) |")
 print("|---|---|---|---|---|")
 for scale in (1.0, 0.1, 0.06, 0.04, 0.03, 0.02, 0.01, 0.0):
-    for model in ("threshold", "impulse"):
+    for model in MODELS:
         env = race_v0.parallel_env(n_cars=1, track="a_speedway", crash="damage", damage_model=model,
                                    max_laps=1, max_steps=3600)
         observations, infos = env.reset(seed=0)

@@ -110,6 +110,17 @@ def test_each_corner_moving_into_the_wall_is_charged_once():
     assert torcs_damage([left_corners], index, [car], v, np.array([False]))[0] == 0
 
 
+def test_a_corner_at_a_segment_end_is_charged_by_the_wall_normal():
+    """Where a corner passes the end of a wall segment pymunk's normal turns along the wall;
+    the charge still follows the segment's own normal (TORCS's barrier normal)."""
+    car = _car()
+    wall = pymunk.Segment(pymunk.Body(body_type=pymunk.Body.STATIC), (2.3, 1.0), (50.0, 1.0), 0.1)
+    at_the_end = _wall_contact(car, wall, [(2.2, 0.95)], normal=(1.0, 0.0))
+    v = np.array([[30.0, 12.0, 0.0]])
+    assert barrier_damage((30.0, 12.0), (1.0, 0.0)) == 3879  # what the arbiter's normal would charge
+    assert torcs_damage([at_the_end], {car: 0}, [car], v, np.array([True]))[0] == 99
+
+
 def test_a_car_car_hit_charges_each_car_at_its_contact_point():
     a, b = _car(0.0), _car(4.5, angle=math.pi)  # nose to nose
     faces = (((2.25, 0.9), (2.25, 0.9)), ((2.25, -0.9), (2.25, -0.9)))  # the noses' corners

@@ -1,7 +1,7 @@
 """TORCS's damage rules, for race_v0's ``damage_model="torcs"``.
 
-TORCS's simuv2 (``collide.cpp``, the revision of TORCS 1.3.0-1.3.6, which SCR's server builds
-on) charges damage from the speed of approach only, in whole points, every simulation step:
+TORCS's simuv2 (``collide.cpp``, revision 1.32) charges damage from the speed of approach
+only, in whole points, every simulation step:
 
 * a track barrier (``SimCarCollideXYScene``): each car corner beyond the barrier, while that
   corner moves into it, costs ``int(kDammage * |0.5 * d**2| * skill)`` with
@@ -16,8 +16,7 @@ on) charges damage from the speed of approach only, in whole points, every simul
 
 So a slow push costs nothing (the barrier term is quartic in the normal speed and truncated),
 one hard hit costs hundreds, and riding a wall costs speed, not damage. TORCS's constants:
-``kDammage`` = 10 (the track loader's default surface damage, and the barrier surfaces' value
-in TORCS's track files), ``skill`` = 1.0 (``simDammageFactor`` of a pro driver), ``CAR_DAMMAGE``
+``kDammage`` = 10 (the track loader's default surface damage), ``skill`` = 1.0 (``simDammageFactor`` of a pro driver), ``CAR_DAMMAGE``
 = 0.1; TORCS's e = 1 is replaced by the restitution of our collision (:func:`car_collision_impulse`).
 
 :func:`torcs_damage` applies the rules to the contacts of one physics sub-step of

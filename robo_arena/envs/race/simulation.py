@@ -425,15 +425,8 @@ class RaceSimulation:
         ``velocities`` (n, 3): the ``vx, vy, omega`` set before that step (damage_model="torcs")."""
         touched = np.zeros(self.n, bool)
         contacts = [contact for log in self.contacts for contact in log.drain()]  # space after space
-        if self.config.damage_model == "torcs":
-            for contact in contacts:
-                for body in (contact.body_a, contact.body_b):
-                    index = self.body_index.get(body)
-                    if index is not None and self.alive[index]:
-                        touched[index] = True
-            self.damage += torcs_damage(contacts, self.body_index, self.bodies, velocities, self.alive)
-            return touched
         impulse_model = self.config.damage_model == "impulse"
+        threshold_model = self.config.damage_model == "threshold"
         for contact in contacts:
             for body in (contact.body_a, contact.body_b):
                 index = self.body_index.get(body)
@@ -441,8 +434,10 @@ class RaceSimulation:
                     touched[index] = True
                     if impulse_model:
                         self.damage[index] += contact.impulse * IMPULSE_DAMAGE_PER_IMPULSE
-                    elif contact.impulse > DAMAGE_IMPULSE_THRESHOLD:
+                    elif threshold_model and contact.impulse > DAMAGE_IMPULSE_THRESHOLD:
                         self.damage[index] += contact.impulse * DAMAGE_PER_IMPULSE
+        if self.config.damage_model == "torcs":
+            self.damage += torcs_damage(contacts, self.body_index, self.bodies, velocities, self.alive)
         return touched
 
     def _apply_crash_rule(self, touched: np.ndarray) -> np.ndarray:

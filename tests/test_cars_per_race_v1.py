@@ -31,7 +31,7 @@ def test_v1_is_seed000s_protocol_and_v0_is_unchanged():
     assert task.extra["evaluations"] == 40 * 80 and task.extra["population"] == 80
     assert task.budget == 40 * 80 * 3600 and task.cost_rule == "attempts"
     assert task.tunable["n_cars"] == (1, 2, 4, 8, 10, 16)
-    assert dict(task.env_kwargs) == dict(track="a_speedway", crash="damage", damage_model="impulse",
+    assert dict(task.env_kwargs) == dict(track="a_speedway", crash="damage", damage_model="torcs",
                                          car_collisions=True, sensors="torcs", max_laps=1, max_steps=3600)
     v0 = TASKS["race-cars-per-race-v0"]
     assert v0.env_kwargs["track"] == "oval" and "damage_model" not in v0.env_kwargs

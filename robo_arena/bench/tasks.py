@@ -332,7 +332,7 @@ RACE_CARS_PER_RACE_V1 = Task(
     id="race-cars-per-race-v1",
     description=(
         "Seed 000's protocol as Table 4 measures it: 40 generations x 80 genomes (3,200 car "
-        "evaluations) racing k at a time on `a_speedway`, wall riding costing damage; the record "
+        "evaluations) racing k at a time on `a_speedway` under TORCS's damage rules; the record "
         "is the final population's finishers and its best car's time, distance left and damage."
     ),
     source="seed 000 (simultaneous evolution of neuro-controllers for multiple car-like robots), §4-5, Tables 3-4",
@@ -341,7 +341,7 @@ RACE_CARS_PER_RACE_V1 = Task(
         dict(
             track="a_speedway",  # seed 000's A-Speedway, reconstructed
             crash="damage",
-            damage_model="impulse",  # wall riding costs damage (Table 4's finishers: 19-796)
+            damage_model="torcs",  # TORCS simuv2's rules: a hit costs by its approach speed
             car_collisions=True,  # the k cars of a race are obstacles to each other
             sensors="torcs",
             max_laps=1,

@@ -7,10 +7,14 @@ it with an (n, 2) array of wheel commands; :mod:`robo_arena.envs.rover.env` adap
 parallel API.
 
 Physics: pymunk moves the round bodies and resolves contacts with the walls, the boxes and
-each other; every physics sub-step the wheel commands become body velocities
-(:mod:`robo_arena.sim.drive`), written with one batched call, so the wheels are ideal (no
-slip) and contacts only stop penetration. The line, the zone and the beacon are geometry
+each other; every physics sub-step the wheel commands become body velocities (the arithmetic
+of :func:`robo_arena.sim.drive.body_velocities`, on each body's angle), so the wheels are ideal
+(no slip) and contacts only stop penetration. The line, the zone and the beacon are geometry
 (:mod:`robo_arena.envs.rover.arena`), not physics.
+
+The sensors and the book-keeping after the physics run in compiled kernels
+(:mod:`robo_arena.envs.rover.kernels`) or, with ``ROBO_ARENA_NUMBA=0`` or without numba, in
+the numpy reference below; both give the same floats.
 """
 
 from __future__ import annotations
@@ -19,11 +23,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pymunk
 
-from robo_arena.envs.rover import sensors
-from robo_arena.envs.rover.arena import Floor, box_centres_for
+from robo_arena.envs.rover import kernels, sensors
+from robo_arena.envs.rover.arena import GOAL_RADIUS, Floor, box_centres_for
 from robo_arena.envs.rover.config import RoverConfig
-from robo_arena.sim import drive
+from robo_arena.sim import compiled, drive
 from robo_arena.sim.robots import NO_COLLISION, build_robot_space, check_starts_apart
 
 MAX_PHYSICS_STEP = 0.032  # s: an e-puck at full speed moves 4 mm per physics step (Webots' usual basicTimeStep)
@@ -33,6 +38,10 @@ GOAL_BONUS = 0.25  # seed 002: the fitness is raised by 25 % when the objectives
 PENALTY_WEIGHT = 0.25  # seed 002 Eq. 3
 ON_LINE = 0.5  # gs1 below this reading counts as "on the line" (time_on_line)
 ROUTE_NAMES = (None, "A", "B")
+# The setters of pymunk's Body, called directly: assigning the attributes goes through pymunk's
+# own __setattr__ first, which costs as much again.
+_SET_VELOCITY = pymunk.Body.velocity.fset
+_SET_ANGULAR_VELOCITY = pymunk.Body.angular_velocity.fset
 
 
 @dataclass
@@ -58,9 +67,11 @@ class RoverSimulation:
         self.floor = Floor(box_centres_for(config.boxes), config.box_size)
         self.rays = sensors.ProximityRays(spec.radius, (0.0, 0.0, *self.floor.size), self.floor.boxes)
         self.proximity_columns = list(range(sensors.N_PROXIMITY)) if config.sensors == "all8" else list(sensors.FRONT6)
+        self._columns = np.array(self.proximity_columns, dtype=np.int64)
         self.obs_size = sensors.N_GROUND + len(self.proximity_columns) + 1
         # Objects of seed 002 Eq. 3: the reward zone and every box (3 with the default boxes, as in the seed).
         self.objects = np.vstack([self.floor.goal[None, :], self.floor.box_centres])
+        self._geometry = kernels.RoverGeometry(self.floor, self.rays, self.objects)
         self.steps = 0
         self.potential = None
         self._check_default_starts()
@@ -94,6 +105,8 @@ class RoverSimulation:
         self.route = np.zeros(n, np.int64)  # 0 none yet, 1 A, 2 B
         self.collisions = np.zeros(n, np.int64)
         self.touching = np.zeros(n, bool)  # in contact during the last physics step
+        self._touching_any = False
+        self._no_collisions = np.zeros(n, np.int64)  # read only: the events of a step without contacts
         self.time_on_line = np.zeros(n)
         self.elapsed = np.zeros(n)
         self.commands = np.zeros((n, 2))
@@ -134,31 +147,28 @@ class RoverSimulation:
 
         Rows of rovers that have reached the zone are ignored.
         """
-        spec = self.spec
+        spec, fast = self.spec, compiled.enabled()
+        commands = np.asarray(commands, dtype=np.float64)
         alive_before = self.alive.copy()
-        self.commands = np.where(alive_before[:, None], np.clip(commands, -1.0, 1.0), 0.0)
-        v_left, v_right = drive.wheel_speeds(self.commands, spec.max_wheel_speed)
-        new_collisions = np.zeros(self.n, np.int64)
-        dt = self.dt / self.substeps
-        for _ in range(self.substeps):
-            state = self.states.read()
-            command = drive.body_velocities(state[:, 0], v_left, v_right, spec.axle)  # 0 for parked rovers
-            self.states.write_velocities(command + self._correction if self.touching.any() else command)
-            self.space.step(dt)
-            in_contact = self._contacts(alive_before)
-            new_collisions += in_contact & ~self.touching  # a collision event is a contact onset
-            self.touching = in_contact
-            if in_contact.any():
-                # pymunk moves the bodies with the velocities written before the step and only then
-                # solves the contacts: carry the solver's correction of a touching rover's velocity
-                # into the next step, so that rovers push and slide instead of overlapping.
-                after = self.states.read()[:, 3:6]
-                self._correction = np.where(in_contact[:, None], after - command, 0.0)
-            else:
-                self._correction[:] = 0.0
+        if fast:
+            self.commands, speed, turn = np.empty((self.n, 2)), np.empty(self.n), np.empty(self.n)
+            kernels.drive_kernel(commands, alive_before, spec.max_wheel_speed, spec.axle, self.commands, speed, turn)
+        else:
+            self.commands = np.where(alive_before[:, None], np.clip(commands, -1.0, 1.0), 0.0)
+            v_left, v_right = drive.wheel_speeds(self.commands, spec.max_wheel_speed)
+            speed, turn = drive.body_twist(v_left, v_right, spec.axle)
+        new_collisions = self._physics(alive_before, speed.tolist(), turn.tolist())
         self.steps += 1
-        self.collisions += new_collisions
+        if new_collisions is not self._no_collisions:
+            self.collisions += new_collisions
         self._read_state()
+        if fast:
+            return self._step_compiled(alive_before, new_collisions)
+        return self._step_numpy(alive_before, new_collisions)
+
+    def _step_numpy(self, alive_before: np.ndarray, new_collisions: np.ndarray) -> StepEvents:
+        """The sensors and the book-keeping of :meth:`step` after the physics (numpy reference):
+        ``alive_before`` (n,) the rovers running at the step's start, ``new_collisions`` (n,)."""
         self._sense()
         self.elapsed += self.dt * alive_before
         self.time_on_line += self.dt * (alive_before & (self._ground[:, 1] < ON_LINE))
@@ -179,6 +189,69 @@ class RoverSimulation:
         else:
             success_now = reached_now & (self.route == self.correct)
             reward = gain + 1.0 * success_now - self.config.collision_penalty * new_collisions
+        return StepEvents(reward, reached_now, truncated)
+
+    def _physics(self, alive_before: np.ndarray, speed: list, turn: list) -> np.ndarray:
+        """The physics sub-steps of one control step at each body's forward ``speed`` (m/s) and
+        ``turn`` rate (rad/s); returns (n,) new collision events.
+
+        Each sub-step writes every body's ``vx, vy, omega`` from its angle (the arithmetic of
+        :func:`robo_arena.sim.drive.body_velocities`, on Python floats: body by body is cheaper
+        than a batch for a few rovers), steps the space and reads the contacts.
+        """
+        new_collisions = self._no_collisions  # replaced by a new array at the first contact
+        dt = self.dt / self.substeps
+        bodies, contacts = self.bodies, self.contacts
+        touching = self._touching_any
+        for _ in range(self.substeps):
+            corrections = self._correction.tolist() if touching else None
+            command = []  # 0 for parked rovers
+            for i, body in enumerate(bodies):
+                angle, v, omega = body.angle, speed[i], turn[i]
+                vx, vy = v * math.cos(angle), v * math.sin(angle)
+                command.append((vx, vy, omega))
+                if corrections is not None:
+                    cx, cy, comega = corrections[i]
+                    vx, vy, omega = vx + cx, vy + cy, omega + comega
+                _SET_VELOCITY(body, (vx, vy))
+                _SET_ANGULAR_VELOCITY(body, omega)
+            self.space.step(dt)
+            if not (contacts.contacts or touching):
+                continue  # no contact before nor now: nothing to count, no correction to carry
+            in_contact = self._contacts(alive_before)
+            new_collisions = new_collisions + (in_contact & ~self.touching)  # a collision event is a contact onset
+            self.touching = in_contact
+            touching = self._touching_any = bool(in_contact.any())
+            if touching:
+                # pymunk moves the bodies with the velocities written before the step and only then
+                # solves the contacts: carry the solver's correction of a touching rover's velocity
+                # into the next step, so that rovers push and slide instead of overlapping.
+                after = self.states.read()[:, 3:6]
+                self._correction = np.where(in_contact[:, None], after - np.array(command), 0.0)
+            else:
+                self._correction[:] = 0.0
+        return new_collisions
+
+    def _step_compiled(self, alive_before: np.ndarray, new_collisions: np.ndarray) -> StepEvents:
+        """The sensors and the book-keeping of :meth:`step` after the physics, in
+        :func:`kernels.step_kernel` (the numpy reference is the rest of :meth:`step`); the
+        sensor arrays are overwritten in place."""
+        n, config, g = self.n, self.config, self._geometry
+        route, potential, fitness, reward = np.empty(n, np.int64), np.empty(n), np.empty(n), np.empty(n)
+        reached_now = np.empty(n, bool)
+        truncated = self.steps >= self.max_steps
+        arrivals = kernels.step_kernel(
+            self.position, self.heading, self.beacon, g.rays, g.slabs, g.table, g.radius, g.robot_reach2, g.segments,
+            g.lateral, g.route_s[self.route_name], g.bounds[self.route_name], g.points, self._proximity, self._ground,
+            self._branch, self._progress_m, self._light, alive_before, self.alive, self.reached, self.commands,
+            self.object_min, self.object_start, self.elapsed, self.time_on_line, self.phi_sum, self.phi_steps,
+            self.route, self.potential, new_collisions, self.dt, ON_LINE, self.correct, self.route_length,
+            GOAL_RADIUS, GOAL_BONUS, PENALTY_WEIGHT, config.reward == "fitness", truncated, config.collision_penalty,
+            route, potential, fitness, reward, reached_now)
+        self.route, self.potential, self._fitness = route, potential, fitness
+        if arrivals:
+            for i in np.flatnonzero(reached_now):
+                self._park(i)
         return StepEvents(reward, reached_now, truncated)
 
     def _contacts(self, alive: np.ndarray) -> np.ndarray:
@@ -249,6 +322,9 @@ class RoverSimulation:
         return np.hypot(*(self.position[:, None, :] - self.objects[None, :, :]).transpose(2, 0, 1))
 
     def _sense(self) -> None:
+        if compiled.enabled():
+            self._sense_compiled()
+            return
         self._proximity = self.rays.read(self.position, self.heading, self.alive)
         points = sensors.ground_points(self.position, self.heading).reshape(-1, 2)
         line = self.floor.query(points, self.position, self.route_name)
@@ -257,14 +333,28 @@ class RoverSimulation:
         self._progress_m = line.progress
         self._light = sensors.light_reading(self.position, self.floor.beacon, self.beacon)
 
+    def _sense_compiled(self) -> None:
+        """:meth:`_sense` in :func:`kernels.sense_kernel` (into new arrays, which the steps then
+        overwrite)."""
+        n, g = self.n, self._geometry
+        self._proximity, self._ground = np.empty((n, sensors.N_PROXIMITY)), np.empty((n, sensors.N_GROUND))
+        self._branch, self._progress_m, self._light = np.empty(n, np.int64), np.empty(n), np.empty(n)
+        kernels.sense_kernel(self.position, self.heading, self.alive, self.beacon, g.rays, g.slabs, g.table, g.radius,
+                             g.robot_reach2, g.segments, g.lateral, g.route_s[self.route_name],
+                             g.bounds[self.route_name], g.points, self._proximity, self._ground, self._branch,
+                             self._progress_m, self._light)
+
     def _read_state(self) -> None:
-        state = self.states.read()
+        state = np.array([(body.angle, *body.position) for body in self.bodies])
         self.heading = state[:, 0]
         self.position = state[:, 1:3]
 
     def observe(self) -> np.ndarray:
         """(n, obs_size) float32: 3 ground, 8 (or 6) proximity, 1 light."""
         obs = np.empty((self.n, self.obs_size), np.float32)
+        if compiled.enabled():
+            kernels.observe_kernel(self._ground, self._proximity, self._columns, self._light, obs)
+            return obs
         obs[:, : sensors.N_GROUND] = self._ground
         obs[:, sensors.N_GROUND : -1] = self._proximity[:, self.proximity_columns]
         obs[:, -1] = self._light

@@ -1,15 +1,29 @@
 """Same seed, same trajectory: bit for bit, across resets and processes."""
 
+import hashlib
+
 import numpy as np
 import pytest
 
+from baselines.bbr.phototaxis import PhototaxisBBR
 from robo_arena import phototaxis_v0
+from robo_arena.sim import compiled
 from tests.env_suite import assert_reset_with_seed_restores_the_start, rollout_digests_in_another_process
-from tests.rollout_hash import seeded_rollout_digest
+from tests.rollout_hash import hash_step, seeded_rollout_digest
 
 ROLLOUT_CONFIGS = {
     "angle": dict(n_robots=4, action_type="angle", reward="progress", max_steps=80),
     "wheels": dict(n_robots=3, action_type="wheels", reward="fitness", max_steps=80),
+}
+
+
+# The digests of these rollouts as the environment gave them before its step was compiled (numpy
+# only): the compiled kernels and the numpy path must both still give them.
+PINNED = {
+    ("random", "angle"): "bac72a9d01c0765f72aede4992e4c8e6d202580dfc34faa0296d866c1e278536",  # rollout_digest(7, "angle")
+    ("random", "wheels"): "91939102fb5de0b2598e94385ae3ef7161e1ca9caba254951617d1ee0d001901",  # rollout_digest(7, "wheels")
+    ("bbr", 1): "bd1b8aafdb829b6625a0d9d113442f911f2351206685507f94a6d8872760d209",  # bbr_rollout_digest(1)
+    ("bbr", 3): "87ecc15aaf187b9e669b0c38a851d3386e862806bd15032678e19501ce0527d3",  # bbr_rollout_digest(3)
 }
 
 
@@ -21,6 +35,25 @@ def rollout_digest(seed: int, action_type: str = "angle", steps: int = 300) -> s
     """
     env = phototaxis_v0.parallel_env(**ROLLOUT_CONFIGS[action_type])
     return seeded_rollout_digest(env, seed, steps, _random_actions)
+
+
+def bbr_rollout_digest(n_robots: int, seed: int = 5, steps: int = 1000) -> str:
+    """SHA-256 of every step and state of the BBR driving ``n_robots`` robots with the default
+    arguments over many runs (the robots reach the light, new layouts are drawn)."""
+    env = phototaxis_v0.parallel_env(n_robots=n_robots)
+    policy = PhototaxisBBR.for_env(env)
+    digest = hashlib.sha256()
+    observations, _ = env.reset(seed=seed)
+    policy.reset()
+    for _ in range(steps):
+        if not env.agents:
+            observations, _ = env.reset()
+            policy.reset()
+        results = env.step(policy({agent: observations[agent] for agent in env.agents}))
+        observations = results[0]
+        hash_step(digest, *results)
+        digest.update(env.state().tobytes())
+    return digest.hexdigest()
 
 
 def _random_actions(env, action_rng) -> dict:
@@ -49,3 +82,11 @@ def test_reset_with_seed_restores_the_start():
     assert_reset_with_seed_restores_the_start(env, np.array([0.3]))
     np.testing.assert_array_equal(env.sim.layout.boxes, layout.boxes)
     np.testing.assert_array_equal(env.sim.layout.light, layout.light)
+
+
+@pytest.mark.parametrize("kernels", ["compiled", "numpy"])
+@pytest.mark.parametrize("driver, variant", list(PINNED))
+def test_rollouts_are_the_pinned_ones(driver, variant, kernels):
+    with compiled.use_compiled(kernels == "compiled"):
+        digest = rollout_digest(7, variant) if driver == "random" else bbr_rollout_digest(variant)
+    assert digest == PINNED[driver, variant]

@@ -163,3 +163,29 @@ def test_rollouts_are_the_same_with_and_without_the_kernels(seed):
     with compiled.use_compiled(False):
         reference = rollout_digest(seed, steps=300)
     assert fast == reference
+
+
+def test_action_fast_path_equals_the_shared_checks():
+    from gymnasium import spaces
+
+    from robo_arena.envs.rover.actions import BoxBounds, box_actions_into
+    from robo_arena.sim.validation import check_action_batch
+
+    rng = np.random.default_rng(4)
+    agents = [f"rover_{i}" for i in range(4)]
+    for shape in ((1,), (2,)):
+        space = spaces.Box(-1.0, 1.0, shape, dtype=np.float32)
+        bounds = BoxBounds(space)
+        for _ in range(STATES // 2):
+            live = [agent for agent in agents if rng.random() < 0.7] or agents[:1]
+            rows = [agents.index(agent) for agent in live]
+            dtype = rng.choice([np.float32, np.float64])
+            actions = {agent: rng.uniform(-1.5, 1.5, shape).astype(dtype) for agent in live}
+            out = np.zeros((4, shape[0]))
+            assert box_actions_into(actions, live, rows, bounds, out)
+            _assert_same(out[rows], check_action_batch(actions, live, agents, space))
+    space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    bounds, out = BoxBounds(space), np.zeros((1, 2))
+    for bad in ({"rover_0": np.array([np.nan, 0.0])}, {"rover_0": np.array([1, 0])}, {"rover_0": [0.5, 0.5]},
+                {"rover_0": np.zeros(3)}, {"rover_0": np.zeros(2), "rover_1": np.zeros(2)}, {}):
+        assert not box_actions_into(bad, ["rover_0"], [0], bounds, out)  # left to the shared checks

@@ -8,6 +8,8 @@ from gymnasium import spaces
 from robo_arena.envs.phototaxis.config import PhototaxisConfig
 from robo_arena.envs.phototaxis.rendering import PhototaxisRenderer
 from robo_arena.envs.phototaxis.simulation import PhototaxisSimulation
+from robo_arena.envs.rover.actions import BoxBounds, box_actions_into
+from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import SimulationEnv
 from robo_arena.sim.time_limit import check_not_both
 from robo_arena.sim.validation import check_reset_options, config_from_kwargs, parse_start_option
@@ -139,6 +141,7 @@ class PhototaxisEnv(SimulationEnv):
         self.agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._observation_space = spaces.Box(0.0, 1.0, (self.sim.obs_size,), dtype=np.float32)
         self._action_space = spaces.Box(-1.0, 1.0, (self.sim.action_dim,), dtype=np.float32)
+        self._bounds = BoxBounds(self._action_space)
         self.state_space = spaces.Box(-np.inf, np.inf, (self.sim.n * 4 + 2,), dtype=np.float32)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
@@ -179,6 +182,17 @@ class PhototaxisEnv(SimulationEnv):
                       sim.elapsed.tolist(), sim.progress_steps.tolist(), sim.stuck.tolist())
         rows = [dict(zip(INFO_KEYS, values)) for values in columns]
         return {agent: rows[self.agent_index[agent]] for agent in agents}
+
+    def _step_commands(self, actions: dict, width: int) -> tuple[list[str], list[int], np.ndarray]:
+        """The shared checks' result, by the compiled fast path when every action is well formed."""
+        if compiled.enabled() and self._has_reset and self.agents:
+            stepping = self.agents
+            rows = [self.agent_index[agent] for agent in stepping]
+            commands = np.zeros((self.sim.n, width))
+            if box_actions_into(actions, stepping, rows, self._bounds, commands):
+                self._check_can_step()
+                return stepping, rows, commands
+        return super()._step_commands(actions, width)
 
     def _make_renderer(self) -> PhototaxisRenderer:
         return PhototaxisRenderer(self.sim.layout, self.render_mode, fps=self.metadata["render_fps"])

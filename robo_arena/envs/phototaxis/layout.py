@@ -38,7 +38,9 @@ from functools import cached_property
 
 import numpy as np
 
+from robo_arena.envs.phototaxis.kernels import free_point_kernel, try_obstacles_kernel
 from robo_arena.errors import UserError
+from robo_arena.sim import compiled
 from robo_arena.sim.robots import rectangle_clearance
 
 OBSTACLE_SIDE = (0.03, 0.10)  # m, range of each side of an obstacle
@@ -91,12 +93,20 @@ class Layout:
         gap = p - np.minimum(np.maximum(p, lo), hi)  # (K, 4 + k, 2)
         return ((gap * gap).sum(axis=2) < radius * radius).any(axis=1)
 
+    def solids(self) -> np.ndarray:
+        """(4 + k, 4) rows ``xmin, ymin, xmax, ymax``: the four walls as slabs outside the arena, then
+        the obstacles (what :meth:`overlaps` tests)."""
+        return self._solid_rows
+
     @cached_property
-    def _solids(self) -> tuple[np.ndarray, np.ndarray]:
+    def _solid_rows(self) -> np.ndarray:
         w, h, t = self.width, self.height, 1.0  # t: thickness of the wall slabs
         walls = np.array([[-t, -t, 0.0, h + t], [w, -t, w + t, h + t], [-t, -t, w + t, 0.0], [-t, h, w + t, h + t]])
-        solids = np.vstack([walls, self.boxes])
-        return solids[:, :2], solids[:, 2:]
+        return np.ascontiguousarray(np.vstack([walls, self.boxes]), dtype=np.float64)
+
+    @cached_property
+    def _solids(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._solid_rows[:, :2], self._solid_rows[:, 2:]
 
     def segments(self) -> tuple[np.ndarray, np.ndarray]:
         """End points (M, 2), (M, 2) of the 4 wall faces and every obstacle edge, for the ray caster."""
@@ -147,9 +157,11 @@ def _try_obstacles(width, height, n, gap, rng) -> np.ndarray:
     ``uniform`` of its lower-left corner) are drawn as one block of the generator's doubles and
     checked at once; the generator is then put back and moved on by exactly the doubles the
     tries one by one would have used, so obstacles and generator state are those of drawing try
-    by try.
+    by try, which is what the compiled kernel does.
     """
     lo, hi = OBSTACLE_SIDE
+    if compiled.enabled():  # the same, drawing try by try (see robo_arena.envs.phototaxis.kernels)
+        return try_obstacles_kernel(rng, n, float(width), float(height), float(gap), lo, hi, MAX_TRIES)
     boxes = np.zeros((0, 4))
     for _ in range(n):
         state = rng.bit_generator.state
@@ -173,6 +185,14 @@ def _try_obstacles(width, height, n, gap, rng) -> np.ndarray:
 
 
 def _free_point(layout: Layout, clearance: float, rng, what: str, keep_off=()) -> np.ndarray:
+    if compiled.enabled():  # the same tries (see robo_arena.envs.phototaxis.kernels)
+        points = np.array([other for other, _ in keep_off], dtype=np.float64).reshape(-1, 2)
+        distances = np.array([distance for _, distance in keep_off], dtype=np.float64)
+        found, x, y = free_point_kernel(rng, float(layout.width), float(layout.height), layout.boxes,
+                                        float(clearance), points, distances, MAX_TRIES)
+        if found:
+            return np.array([x, y])
+        raise _no_room(what)
     low = (clearance, clearance)
     high = (layout.width - clearance, layout.height - clearance)
     for _ in range(MAX_TRIES):
@@ -181,7 +201,11 @@ def _free_point(layout: Layout, clearance: float, rng, what: str, keep_off=()) -
             continue
         if all(np.hypot(*(point - other)) >= distance for other, distance in keep_off):
             return point
-    raise NoRoom(
+    raise _no_room(what)
+
+
+def _no_room(what: str) -> NoRoom:
+    return NoRoom(
         f"phototaxis_v0: found no free place for {what} after {MAX_TRIES} tries; use fewer obstacles "
         f"(n_obstacles) or robots (n_robots), or a larger arena_width / arena_height"
     )

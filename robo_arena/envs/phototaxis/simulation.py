@@ -27,10 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robo_arena.envs.phototaxis import sensors
+from robo_arena.envs.phototaxis import kernels, sensors
 from robo_arena.envs.phototaxis.config import PhototaxisConfig
 from robo_arena.envs.phototaxis.layout import Layout, check_layout_fits, draw_run
-from robo_arena.sim import drive
+from robo_arena.sim import compiled, drive
 from robo_arena.sim.robots import check_starts_apart
 
 STEP = 0.2  # s, one control step: 16 mm at the Khepera's 0.08 m/s
@@ -121,6 +121,8 @@ class PhototaxisSimulation:
     def step(self, actions: np.ndarray) -> StepEvents:
         """Advance one step. ``actions`` (n, 1) deviation fractions or (n, 2) wheel commands in
         [-1, 1] (clipped); rows of robots that have left the run are ignored."""
+        if compiled.enabled():
+            return self._step_compiled(np.asarray(actions, dtype=np.float64))
         config, alive = self.config, self.alive
         self.commands = np.minimum(np.maximum(actions, -1.0), 1.0) * alive[:, None]
         if config.action_type == "angle":
@@ -152,6 +154,25 @@ class PhototaxisSimulation:
         self._sense()
         over = self.steps >= config.max_steps or not self.alive.any()
         return StepEvents(reward, reached, over)
+
+    def _step_compiled(self, actions: np.ndarray) -> StepEvents:
+        """:meth:`step` in :func:`kernels.step_kernel` (the numpy reference is the rest of :meth:`step`)."""
+        config, spec, n, layout = self.config, self.spec, self.n, self.layout
+        self.steps += 1
+        commands, position, heading = np.empty((n, self.action_dim)), np.empty((n, 2)), np.empty(n)
+        alive, distance, blocked, reward = np.empty(n, bool), np.empty(n), np.empty(n, bool), np.empty(n)
+        reached, distance_obs, light_obs = np.empty(n, bool), np.empty((n, sensors.N_DISTANCE)), np.empty((n, sensors.N_LIGHT))
+        lo, hi = layout.slabs()
+        n_alive = kernels.step_kernel(
+            actions, config.action_type == "angle", config.max_deviation, self._travel, spec.max_wheel_speed,
+            spec.axle, self.dt, spec.radius, layout.solids(), lo, hi, layout.light, config.sensor_range,
+            config.light_radius, self._min_gain, self.steps, config.max_steps, config.reward == "fitness",
+            REACH_BONUS, STUCK_PENALTY, self.alive, self.position, self.heading, self.distance, self.start_distance,
+            self.reached, self.reach_step, self.stuck_steps, self.progress_steps, self.elapsed, commands, alive,
+            position, heading, distance, blocked, reward, reached, distance_obs, light_obs)
+        self.commands, self.alive, self.position, self.heading, self.distance = commands, alive, position, heading, distance
+        self.stuck, self.distance_obs, self._light_obs = blocked, distance_obs, light_obs
+        return StepEvents(reward, reached, self.steps >= config.max_steps or n_alive == 0)
 
     def _move(self, target: np.ndarray) -> np.ndarray:
         """Make every move that keeps the bodies apart; return (n,) which robots were blocked."""
@@ -188,6 +209,12 @@ class PhototaxisSimulation:
     def _sense(self) -> None:
         """Readings of the current state, cached for observe()."""
         c, r = self.config, self.spec.radius
+        if compiled.enabled():
+            lo, hi = self.layout.slabs()
+            self.distance_obs, self._light_obs = np.empty((self.n, sensors.N_DISTANCE)), np.empty((self.n, sensors.N_LIGHT))
+            kernels.distance_kernel(self.position, self.heading, self.alive, r, lo, hi, c.sensor_range, self.distance_obs)
+            kernels.light_kernel(self.position, self.heading, self.layout.light, r, self._light_obs)
+            return
         self.distance_obs = sensors.distance_readings(self.position, self.heading, self.alive, r,
                                                        self.layout, c.sensor_range)
         self._light_obs = sensors.light_readings(self.position, self.heading, self.layout.light, r)
@@ -204,6 +231,10 @@ class PhototaxisSimulation:
         not stuck and came at least MIN_PROGRESS of a full step closer to the light, plus every
         step left after it reached the light."""
         T = self.config.max_steps
+        if compiled.enabled():
+            out = np.empty(self.n)
+            kernels.fitness_kernel(self.reached, self.reach_step, self.progress_steps, T, out)
+            return out
         after = np.where(self.reached, T - self.reach_step, 0)
         return (self.progress_steps + after) / float(T)
 

@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
+from robo_arena.envs.rover.actions import BoxBounds, box_actions_into
 from robo_arena.envs.rover.config import RoverConfig
 from robo_arena.envs.rover.rendering import RoverRenderer
 from robo_arena.envs.rover.simulation import RoverSimulation
+from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import SimulationEnv
 from robo_arena.sim.time_limit import check_not_both
 from robo_arena.sim.validation import check_reset_options, config_from_kwargs, parse_start_option
@@ -144,6 +146,7 @@ class RoverEnv(SimulationEnv):
         self.agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._observation_space = spaces.Box(0.0, 1.0, (self.sim.obs_size,), dtype=np.float32)
         self._action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self._bounds = BoxBounds(self._action_space)
         self.state_space = spaces.Box(-np.inf, np.inf, (self.sim.n * 4,), dtype=np.float32)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
@@ -187,6 +190,17 @@ class RoverEnv(SimulationEnv):
                             "time_on_line": on_line, "elapsed_s": elapsed, "beacon": sim.beacon,
                             "fitness": fitness, "progress": progress}
         return infos
+
+    def _step_commands(self, actions: dict, width: int) -> tuple[list[str], list[int], np.ndarray]:
+        """The shared checks' result, by the compiled fast path when every action is well formed."""
+        if compiled.enabled() and self._has_reset and self.agents:
+            stepping = self.agents
+            rows = [self.agent_index[agent] for agent in stepping]
+            commands = np.zeros((self.sim.n, width))
+            if box_actions_into(actions, stepping, rows, self._bounds, commands):
+                self._check_can_step()
+                return stepping, rows, commands
+        return super()._step_commands(actions, width)
 
     def _make_renderer(self) -> RoverRenderer:
         return RoverRenderer(self.sim.floor, self.render_mode, fps=self.metadata["render_fps"])

@@ -1,0 +1,60 @@
+"""A compiled fast path of :func:`robo_arena.sim.validation.check_action_batch` for the robot
+environments whose agents share one ``Box`` action space (rover_v0, phototaxis_v0).
+
+:func:`box_actions_into` lays out one step's actions when every one is well formed (a float
+numpy array of the space's shape, finite): each row is checked and clipped to the Box by one
+kernel call, the float64 floats :func:`~robo_arena.sim.validation.check_action_batch` gives.
+For anything else it returns False and writes nothing the caller keeps: the caller then runs
+the shared checks, whose errors name the agent and the problem. It belongs beside
+``check_action_batch`` in :mod:`robo_arena.sim.validation`; it lives here until the
+environments that share that module adopt it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from gymnasium import spaces
+
+from robo_arena.sim.compiled import njit
+
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+
+
+@njit
+def clip_row_kernel(value, low, high, out, row):
+    """``out[row] = min(max(value, low), high)`` in float64; False (and ``out`` partly written)
+    if ``value`` holds NaN or infinity."""
+    for k in range(value.shape[0]):
+        x = np.float64(value[k])
+        if not math.isfinite(x):
+            return False
+        x = x if x >= low[k] else low[k]
+        out[row, k] = x if x <= high[k] else high[k]
+    return True
+
+
+class BoxBounds:
+    """A 1-d Box space's bounds as float64 arrays (a float32 bound widens exactly)."""
+
+    def __init__(self, space: spaces.Box):
+        self.shape = space.shape
+        self.low = np.asarray(space.low, dtype=np.float64).reshape(-1).copy()
+        self.high = np.asarray(space.high, dtype=np.float64).reshape(-1).copy()
+
+
+def box_actions_into(actions, live_agents: list, rows: list, bounds: BoxBounds, out: np.ndarray) -> bool:
+    """Write each live agent's clipped action into ``out[row]`` (rows of ``out`` not in ``rows``
+    are left alone); False if ``actions`` is not a dict holding exactly the live agents' float
+    numpy arrays of the space's shape with finite values."""
+    if type(actions) is not dict or len(actions) != len(live_agents):
+        return False
+    shape, low, high = bounds.shape, bounds.low, bounds.high
+    for agent, row in zip(live_agents, rows):
+        value = actions.get(agent)
+        if type(value) is not np.ndarray or value.shape != shape or value.dtype not in _FLOATS:
+            return False
+        if not clip_row_kernel(value, low, high, out, row):
+            return False
+    return True

@@ -19,6 +19,10 @@ into the place another robot is leaving is allowed if that robot does leave (res
 fixed-point loop of at most n rounds). This needs no contact forces and costs a few numpy
 calls a step for all robots, where pymunk would add a space rebuild per reset and a solver
 step per sub-step for no behaviour the seed describes.
+
+The step, the sensors and the layout draws run in compiled kernels
+(:mod:`robo_arena.envs.phototaxis.kernels`) or, with ``ROBO_ARENA_NUMBA=0`` or without numba,
+in the numpy reference below; both give the same floats and draws.
 """
 
 from __future__ import annotations

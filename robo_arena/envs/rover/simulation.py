@@ -345,7 +345,11 @@ class RoverSimulation:
                              self._progress_m, self._light)
 
     def _read_state(self) -> None:
-        state = np.array([(body.angle, *body.position) for body in self.bodies])
+        rows = []
+        for body in self.bodies:
+            x, y = body.position
+            rows.append((body.angle, x, y))
+        state = np.array(rows)
         self.heading = state[:, 0]
         self.position = state[:, 1:3]
 

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robo_arena.sim import compiled, robot_kernels
+
 __all__ = [
     "DiffDriveSpec",
     "KHEPERA",
@@ -30,6 +32,7 @@ __all__ = [
     "wheel_speeds",
     "body_twist",
     "body_velocities",
+    "commanded_velocities",
     "integrate_pose",
     "normalised_wheel_speeds",
 ]
@@ -84,6 +87,25 @@ def body_velocities(heading: np.ndarray, v_left: np.ndarray, v_right: np.ndarray
     out[:, 1] = v * np.sin(heading)
     out[:, 2] = omega
     return out
+
+
+def commanded_velocities(
+    heading: np.ndarray, v_left: np.ndarray, v_right: np.ndarray, axle: float, moving: np.ndarray,
+    correction: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(command, velocity)``, both (n, 3): :func:`body_velocities` with the rows of robots that
+    are not ``moving`` (n,) bool set to 0, and ``command + correction`` (a contact correction to
+    write to the bodies). One compiled call (:func:`robo_arena.sim.robot_kernels.diff_drive_velocities`,
+    the same floats) where the kernels are on."""
+    if compiled.enabled():
+        command = np.empty((len(heading), 3))
+        velocity = np.empty((len(heading), 3))
+        robot_kernels.diff_drive_velocities(heading, v_left, v_right, float(axle), moving, correction, command,
+                                            velocity)
+        return command, velocity
+    command = body_velocities(heading, v_left, v_right, axle)
+    command[~moving] = 0.0
+    return command, command + correction
 
 
 def integrate_pose(

@@ -55,6 +55,7 @@ from robo_arena.sim import compiled, raycast_kernels
 
 __all__ = [
     "cast_rays",
+    "segment_table",
     "cast_fans",
     "segment_distances",
     "nearest_segment_distance",
@@ -243,7 +244,14 @@ def _cast_core(px, py, dx, dy, table, max_range, cand=None, need_index=True):
 # --------------------------------------------------------------------------
 # public casting API
 # --------------------------------------------------------------------------
-def cast_rays(origins, directions, seg_a, seg_b, max_range, candidates=None):
+def segment_table(seg_a, seg_b):
+    """The coefficient table of segments ``seg_a, seg_b`` (M, 2) that :func:`cast_rays` builds
+    on every call: build it once for static segments and pass it as ``cast_rays(..., table=)``.
+    Its ``full`` attribute (6, M) holds each segment's ``ey, -ex, -ay, ax, cross(a, e), 1``."""
+    return _SegTable(*_segments(seg_a, seg_b))
+
+
+def cast_rays(origins, directions, seg_a, seg_b, max_range, candidates=None, table=None):
     """Nearest hit of R independent rays against M segments.
 
     Parameters
@@ -255,6 +263,7 @@ def cast_rays(origins, directions, seg_a, seg_b, max_range, candidates=None):
     candidates : None (test all M segments) or int array (R, K) of segment
         indices per ray; ``-1`` entries are padding and ignored.  Other
         indices must lie in ``[0, M)`` (not checked).
+    table : None, or :func:`segment_table` of ``seg_a, seg_b`` (not checked against them)
 
     Returns
     -------
@@ -266,10 +275,10 @@ def cast_rays(origins, directions, seg_a, seg_b, max_range, candidates=None):
     d = _points("directions", directions)
     if d.shape[0] != o.shape[0]:
         raise ValueError(f"origins and directions must have the same length, got {o.shape[0]} and {d.shape[0]}")
-    a, b = _segments(seg_a, seg_b)
+    if table is None:
+        table = _SegTable(*_segments(seg_a, seg_b))
     r = _range(max_range)
     cand = None if candidates is None else _cands(candidates, o.shape[0], "ray")
-    table = _SegTable(a, b)
     dist, idx = _cast_core(o[:, 0], o[:, 1], d[:, 0:1], d[:, 1:2], table, r, cand)
     return dist[:, 0], idx[:, 0]
 

@@ -32,7 +32,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from robo_arena.sim.raycast import cast_rays, ray_circle_distance
+from robo_arena.envs.predator_prey import kernels
+from robo_arena.sim import compiled
+from robo_arena.sim.raycast import EPS_T, cast_rays, ray_circle_distance, segment_table
+from robo_arena.sim.robot_kernels import interp_slopes
 
 N_IR = 8
 N_PIXELS = 10
@@ -46,11 +49,14 @@ IR_TABLE_DISTANCE = np.array([0.0, 5.0, 10.0, 15.0, 20.0, 30.0, 40.0, 50.0]) * 1
 IR_TABLE_RAW = np.array([1023.0, 1000.0, 750.0, 520.0, 330.0, 130.0, 40.0, 0.0])
 IR_COLLISION = 1000.0 / 1023.0  # seed 004 Eq. 5: max(IR) at or above this counts as touching
 LIGHT_HALF_DISTANCE = 0.1  # m, a lamp straight ahead at this distance reads 0.5
+_IR_TABLE_VALUE = IR_TABLE_RAW / 1023.0
+_IR_TABLE_SLOPES = interp_slopes(IR_TABLE_DISTANCE, _IR_TABLE_VALUE)
+_U_HALF = 0.5 + 1e-9  # raycast's segment parameter tolerance, as its kernel rows use it
 
 
 def ir_response(distance: np.ndarray) -> np.ndarray:
     """Normalised IR reading in [0, 1] at ``distance`` metres (0 beyond IR_RANGE)."""
-    return np.interp(distance, IR_TABLE_DISTANCE, IR_TABLE_RAW / 1023.0, right=0.0)
+    return np.interp(distance, IR_TABLE_DISTANCE, _IR_TABLE_VALUE, right=0.0)
 
 
 def sensor_origins(position: np.ndarray, heading: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -70,10 +76,62 @@ def ir_readings(
 
 def sense(
     position: np.ndarray, heading: np.ndarray, sensed: np.ndarray, lamps: np.ndarray | None, radius: float,
-    seg_a: np.ndarray, seg_b: np.ndarray,
+    seg_a: np.ndarray, seg_b: np.ndarray, walls=None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """IR readings (n, 8) and, when ``lamps`` (n, n) marks the lamps robot i senses, light
-    readings (n, 8) (else None), with one ray cast for both."""
+    readings (n, 8) (else None), with one ray cast for both.
+
+    ``walls`` is :func:`robo_arena.sim.raycast.segment_table` of ``seg_a, seg_b`` where the
+    caller keeps one (it is built here otherwise). With the compiled kernels on, the IR
+    readings come from :func:`robo_arena.envs.predator_prey.kernels.ir_kernel` (the same
+    floats) and only the lamps' rays are cast here.
+    """
+    if walls is None:
+        walls = segment_table(seg_a, seg_b)
+    if compiled.enabled():
+        state = np.empty((len(position), 3))
+        state[:, 0] = heading
+        state[:, 1:3] = position
+        ir = compiled_ir(state, np.asarray(sensed, dtype=bool), radius, walls)
+        if lamps is None:
+            return ir, None
+        return ir, _light(position, heading, lamps, radius, seg_a, seg_b, walls)
+    return _numpy_sense(position, heading, sensed, lamps, radius, seg_a, seg_b, walls)
+
+
+def compiled_ir(state: np.ndarray, sensed: np.ndarray, radius: float, walls) -> np.ndarray:
+    """(n, 8) IR readings by :func:`~robo_arena.envs.predator_prey.kernels.ir_kernel` for robots
+    with rows ``heading, x, y, ...`` of ``state``, the walls and boxes of ``walls``
+    (:func:`robo_arena.sim.raycast.segment_table`)."""
+    ir = np.empty((state.shape[0], N_IR))
+    kernels.ir_kernel(state, sensed, radius, radius * radius, SENSOR_POSITION_ANGLES, SENSOR_DIRECTIONS, IR_CONE,
+                      walls.full, IR_RANGE, EPS_T, _U_HALF, IR_TABLE_DISTANCE, _IR_TABLE_VALUE, _IR_TABLE_SLOPES, ir)
+    return ir
+
+
+def _light(position, heading, lamps, radius, seg_a, seg_b, walls) -> np.ndarray:
+    """(n, 8) light readings: the lamps' rays of :func:`_numpy_sense`, cast on their own."""
+    n = len(position)
+    origins, axes = sensor_origins(position, heading, radius)
+    rows, cosine, lit, lamp_o, lamp_d, lamp_distance = _lamp_rays(position, origins, axes, lamps)
+    readings = np.zeros((n, N_LIGHT))
+    if len(lamp_o):
+        max_range = max(IR_RANGE, float(lamp_distance.max()) + 1e-6)
+        distance, _ = cast_rays(lamp_o, lamp_d, seg_a, seg_b, max_range, table=walls)
+        _add_light(readings, rows, cosine, lit, distance, lamp_distance)
+    return np.minimum(readings, 1.0)
+
+
+def _add_light(readings, rows, cosine, lit, distance, lamp_distance) -> None:
+    """Add each lit sensor-lamp pair whose ray reaches the lamp (``distance`` >= the lamp's)."""
+    visible = distance >= lamp_distance - 1e-9
+    value = np.zeros(cosine.shape)
+    value[lit] = np.where(visible, cosine[lit] / (1.0 + (lamp_distance / LIGHT_HALF_DISTANCE) ** 2), 0.0)
+    np.add.at(readings, rows, value)
+
+
+def _numpy_sense(position, heading, sensed, lamps, radius, seg_a, seg_b, walls):
+    """:func:`sense` in numpy: the IR and lamp rays cast together (the reference of the kernel)."""
     n = len(position)
     origins, axes = sensor_origins(position, heading, radius)
     angles = axes[:, :, None] + IR_CONE  # (n, 8, 3)
@@ -87,7 +145,7 @@ def sense(
         max_range = max(IR_RANGE, float(light[5].max()) + 1e-6)
     else:
         cast_o, cast_d, max_range = rays_o, rays_d, IR_RANGE
-    distance, _ = cast_rays(cast_o, cast_d, seg_a, seg_b, max_range)
+    distance, _ = cast_rays(cast_o, cast_d, seg_a, seg_b, max_range, table=walls)
     ir_distance = distance[:n_ir]
     others = np.flatnonzero(sensed)
     if n > 1 and len(others):
@@ -101,10 +159,7 @@ def sense(
     rows, cosine, lit, _, _, lamp_distance = light
     readings = np.zeros((n, N_LIGHT))
     if len(rows):
-        visible = distance[n_ir:] >= lamp_distance - 1e-9
-        value = np.zeros(cosine.shape)
-        value[lit] = np.where(visible, cosine[lit] / (1.0 + (lamp_distance / LIGHT_HALF_DISTANCE) ** 2), 0.0)
-        np.add.at(readings, rows, value)
+        _add_light(readings, rows, cosine, lit, distance[n_ir:], lamp_distance)
     return ir, np.minimum(readings, 1.0)
 
 

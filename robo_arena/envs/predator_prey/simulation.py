@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robo_arena.envs.predator_prey import sensors
+from robo_arena.envs.predator_prey import kernels, sensors
 from robo_arena.envs.predator_prey.arenas import Arena, check_random_arena_fits, make_arena, start_slots
 from robo_arena.envs.predator_prey.config import PredatorPreyConfig
-from robo_arena.sim import drive
+from robo_arena.sim import compiled, drive
+from robo_arena.sim.raycast import segment_table
 from robo_arena.sim.robots import NO_COLLISION, build_robot_space, check_starts_apart
 
 CYCLE = 0.1  # s, one motor cycle (the Khepera's and YAKS' usual 100 ms control period)
@@ -51,6 +52,7 @@ class PredatorPreySimulation:
                                     spec.radius, config.start_jitter)
         self.n = self.n_predators + self.n_prey
         self.is_predator = np.arange(self.n) < self.n_predators
+        self._is_prey = ~self.is_predator
         self.agent_names = [f"predator_{i}" for i in range(self.n_predators)] + [
             f"prey_{i}" for i in range(self.n_prey)
         ]
@@ -73,6 +75,7 @@ class PredatorPreySimulation:
         if starts is not None:
             self._check_starts(pose)
         self.seg_a, self.seg_b = self.arena.segments()
+        self._walls = segment_table(self.seg_a, self.seg_b)  # the segments' ray table, built once per epoch
         self._build_space(pose)
         self.steps = 0
         self.alive = np.ones(n, bool)  # in the epoch (a captured prey leaves it)
@@ -84,6 +87,7 @@ class PredatorPreySimulation:
         self.commands = np.zeros((n, 2))
         self._correction = np.zeros((n, 3))  # contact correction of the body velocities
         self.avoidance = np.zeros(n)  # running Eq. 5 integral of each prey
+        self._fitness = None  # fitness() until the next capture
         self._read_state()
         self._sense()
 
@@ -123,42 +127,44 @@ class PredatorPreySimulation:
         Rows of robots that have left the epoch are ignored.
         """
         config, spec = self.config, self.spec
-        self.commands = np.where(self.alive[:, None], np.clip(commands, -1.0, 1.0), 0.0)
+        self.commands = np.where(self.alive[:, None], np.minimum(np.maximum(commands, -1.0), 1.0), 0.0)
         alive_before = self.alive.copy()
-        distance_before = self._nearest_opponent_distance(alive_before)
+        distance_before = self._nearest_opponent_distance(alive_before) if config.reward == "shaped" else None
         v_left, v_right = drive.wheel_speeds(self.commands, spec.max_wheel_speed)
         captured_now = np.zeros(self.n, bool)
         touched = np.zeros(self.n, bool)
         dt = self.dt / SUBSTEPS
+        state = self._state  # the bodies as the last read left them (nothing moves them in between)
         for _ in range(SUBSTEPS):
-            state = self.states.read()
-            command = drive.body_velocities(state[:, 0], v_left, v_right, spec.axle)
-            command[~self.alive] = 0.0
-            self.states.write_velocities(command + self._correction)
+            command, velocity = drive.commanded_velocities(state[:, 0], v_left, v_right, spec.axle, self.alive,
+                                                           self._correction)
+            self.states.write_velocities(velocity)
             self.space.step(dt)
+            state = self.states.read()
             if not self.contacts.contacts:
                 self._correction[:] = 0.0
                 continue
             in_contact = np.zeros(self.n, bool)
-            captured_now |= self._handle_contacts(touched, in_contact)
+            captured_now |= self._handle_contacts(touched, in_contact, state)
             # pymunk moves the bodies with the velocities written before the step and only
             # then solves the contacts: carry the solver's correction of a touching robot's
             # velocity into the next step, so that robots push and slide instead of overlapping.
-            after = self.states.read()[:, 3:6]
+            # (A prey captured in this step has left the epoch: its row is not kept, so the
+            # velocities read before the capture stopped it serve.)
             keep = in_contact & self.alive
-            self._correction = np.where(keep[:, None], after - command, 0.0)
+            self._correction = np.where(keep[:, None], state[:, 3:6] - command, 0.0)
         self.steps += 1
-        self._read_state()
+        self._set_state(state)
         self.collisions += touched
         self._sense()
-        over = bool(not self.alive[~self.is_predator].any()) or self.steps >= config.max_cycles
+        over = bool(not self.alive[self._is_prey].any()) or self.steps >= config.max_cycles
         reward = self._reward(alive_before, captured_now, over, distance_before)
         return StepEvents(reward, captured_now, over)
 
-    def _handle_contacts(self, touched: np.ndarray, in_contact: np.ndarray) -> np.ndarray:
-        """Sort the contacts of the last physics step into captures and collisions."""
+    def _handle_contacts(self, touched: np.ndarray, in_contact: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """Sort the contacts of the last physics step (``state``: the bodies after it) into
+        captures and collisions."""
         captured = np.zeros(self.n, bool)
-        state = None
         for contact in self.contacts.drain():
             i, j = self.body_index.get(contact.body_a), self.body_index.get(contact.body_b)
             if i is None or j is None:  # a robot against a wall or box
@@ -173,8 +179,6 @@ class PredatorPreySimulation:
                 touched[i] = touched[j] = True
                 continue
             predator, prey = (i, j) if self.is_predator[i] else (j, i)
-            if state is None:
-                state = self.states.read()
             offset = state[prey, 1:3] - state[predator, 1:3]
             bearing = wrap(math.atan2(offset[1], offset[0]) - state[predator, 0])
             pixel = int(sensors.rod_pixel_index(np.array(bearing), self.config.rod_fov))
@@ -193,6 +197,7 @@ class PredatorPreySimulation:
         if self.captures[predator] == 0:
             self.time_to_contact[predator] = self.steps + 1
         self.captures[predator] += 1
+        self._fitness = None
         self.shapes[prey].filter = NO_COLLISION  # parked: no longer collides or is sensed
         self.bodies[prey].velocity = (0.0, 0.0)
         self.bodies[prey].angular_velocity = 0.0
@@ -201,13 +206,14 @@ class PredatorPreySimulation:
         """Seed 004 Eq. 4 at the end (of the epoch for predators, of its life for a prey),
         plus Eq. 5 for the prey (``avoidance``) or a distance term (``shaped``)."""
         config, T = self.config, float(self.config.max_cycles)
-        prey = ~self.is_predator
+        prey = self._is_prey
         reward = np.zeros(self.n)
-        prey_fitness = self.time_to_contact[prey] / T  # Tc / T (T if never caught)
-        ends = captured_now | (alive_before & prey & over)
-        reward[ends] = self.time_to_contact[ends] / T
-        if over:
-            reward[self.is_predator] = float(np.mean(1.0 - prey_fitness))
+        if over or captured_now.any():
+            prey_fitness = self.time_to_contact[prey] / T  # Tc / T (T if never caught)
+            ends = captured_now | (alive_before & prey & over)
+            reward[ends] = self.time_to_contact[ends] / T
+            if over:
+                reward[self.is_predator] = float(np.mean(1.0 - prey_fitness))
         if config.reward == "avoidance":
             v = drive.normalised_wheel_speeds(self.commands)
             free = self._ir.max(axis=1) < sensors.IR_COLLISION
@@ -223,6 +229,10 @@ class PredatorPreySimulation:
 
     def _nearest_opponent_distance(self, present: np.ndarray) -> np.ndarray:
         """(n,) metres to the nearest opponent among ``present`` (0 if there is none)."""
+        if compiled.enabled():
+            gap = np.empty(self.n)
+            kernels.nearest_opponent_kernel(self._state, self.opponents, present, gap)
+            return gap
         gap = np.hypot(*(self.position[:, None, :] - self.position[None, :, :]).transpose(2, 0, 1))
         gap = np.where(self.opponents & present[None, :], gap, np.inf).min(axis=1)
         return np.where(np.isfinite(gap), gap, 0.0)
@@ -230,18 +240,30 @@ class PredatorPreySimulation:
     def _sense(self) -> None:
         """IR (and light) readings of the current state, cached for observe() and Eq. 5."""
         lamps = self.opponents & self.alive[None, :] if self.config.light_sensors else None
+        if compiled.enabled() and lamps is None:
+            self._ir, self._light = sensors.compiled_ir(self._state, self.alive, self.spec.radius, self._walls), None
+            return
         self._ir, self._light = sensors.sense(
-            self.position, self.heading, self.alive, lamps, self.spec.radius, self.seg_a, self.seg_b
+            self.position, self.heading, self.alive, lamps, self.spec.radius, self.seg_a, self.seg_b, self._walls
         )
 
     def _read_state(self) -> None:
-        state = self.states.read()
+        self._set_state(self.states.read())
+
+    def _set_state(self, state: np.ndarray) -> None:
+        """Keep a read of the bodies: rows ``heading, x, y, vx, vy, omega``."""
+        self._state = state
         self.heading = state[:, 0]
         self.position = state[:, 1:3]
 
     # --------------------------------------------------------------- queries
     def rod_images(self) -> np.ndarray:
         """(n, 10) rod camera images of every robot."""
+        if compiled.enabled():
+            fov = self.config.rod_fov
+            image = np.empty((self.n, sensors.N_PIXELS))
+            kernels.rod_kernel(self._state, self.opponents, self.alive, 0.5 * fov, fov / sensors.N_PIXELS, image)
+            return image
         bearing = sensors.bearings(self.position, self.heading)
         return sensors.rod_camera(bearing, self.opponents & self.alive[None, :], self.config.rod_fov)
 
@@ -256,10 +278,11 @@ class PredatorPreySimulation:
 
     def fitness(self) -> np.ndarray:
         """(n,) seed 004 Eq. 4 fitness so far: prey Tc/T, predators the mean of 1 - Tc/T over prey."""
-        T = float(self.config.max_cycles)
-        prey_fitness = self.time_to_contact[~self.is_predator] / T
-        out = np.where(self.is_predator, float(np.mean(1.0 - prey_fitness)), self.time_to_contact / T)
-        return out
+        if self._fitness is None:
+            T = float(self.config.max_cycles)
+            prey_fitness = self.time_to_contact[self._is_prey] / T
+            self._fitness = np.where(self.is_predator, float(np.mean(1.0 - prey_fitness)), self.time_to_contact / T)
+        return self._fitness.copy()
 
 
 def wrap(angle):

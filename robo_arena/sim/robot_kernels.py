@@ -168,3 +168,15 @@ def diff_drive_velocities(heading, v_left, v_right, axle, moving, correction, co
             command[i, 2] = 0.0
         for k in range(3):
             out[i, k] = command[i, k] + correction[i, k]
+
+
+@njit
+def wheel_commands(commands, moving, max_wheel_speed, clipped, v_left, v_right):
+    """Wheel commands (n, 2) clipped to [-1, 1] (0 where ``moving[i]`` is False) into
+    ``clipped``, and the rim speeds ``clipped * max_wheel_speed`` of the left and right wheels
+    into ``v_left``, ``v_right`` (as :func:`robo_arena.sim.drive.wheel_speeds`)."""
+    for i in range(commands.shape[0]):
+        for k in range(2):
+            clipped[i, k] = min(max(commands[i, k], -1.0), 1.0) if moving[i] else 0.0
+        v_left[i] = clipped[i, 0] * max_wheel_speed
+        v_right[i] = clipped[i, 1] * max_wheel_speed

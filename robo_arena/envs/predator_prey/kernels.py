@@ -7,6 +7,7 @@
   hit through the response table, the largest of the three readings;
 * :func:`rod_kernel`: the rod camera images (:func:`~robo_arena.envs.predator_prey.sensors.bearings`
   and :func:`~robo_arena.envs.predator_prey.sensors.rod_camera`) of every robot;
+* :func:`sense_kernel`: both, written into the observation rows as well;
 * :func:`nearest_opponent_kernel`: the distance from each robot to its nearest present opponent.
 
 Each repeats its numpy counterpart's arithmetic operation by operation
@@ -77,6 +78,20 @@ def rod_kernel(state, opponents, alive, half, pixel_width, out):
             if bearing <= half and bearing > -half:
                 k = int(math.floor((half - bearing) / pixel_width))
                 out[i, min(max(k, 0), n_pixels - 1)] = 1.0
+
+
+@njit
+def sense_kernel(state, alive, opponents, radius, r2, position_angles, directions, cone, rhs, max_range, eps_t,
+                 u_half, table_d, table_v, slopes, half, pixel_width, n_pixels, ir, obs):
+    """:func:`ir_kernel` (the robots with ``alive`` sensed) into ``ir`` (n, S) and, as float32,
+    into ``obs[:, :S]``; :func:`rod_kernel` (``n_pixels`` pixels) into ``obs[:, S:S + n_pixels]``."""
+    n_ir = ir.shape[1]
+    ir_kernel(state, alive, radius, r2, position_angles, directions, cone, rhs, max_range, eps_t, u_half,
+              table_d, table_v, slopes, ir)
+    rod_kernel(state, opponents, alive, half, pixel_width, obs[:, n_ir:n_ir + n_pixels])
+    for i in range(ir.shape[0]):
+        for s in range(n_ir):
+            obs[i, s] = ir[i, s]
 
 
 @njit

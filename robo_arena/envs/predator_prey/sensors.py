@@ -95,7 +95,7 @@ def sense(
         ir = compiled_ir(state, np.asarray(sensed, dtype=bool), radius, walls)
         if lamps is None:
             return ir, None
-        return ir, _light(position, heading, lamps, radius, seg_a, seg_b, walls)
+        return ir, lamp_light(position, heading, lamps, radius, seg_a, seg_b, walls)
     return _numpy_sense(position, heading, sensed, lamps, radius, seg_a, seg_b, walls)
 
 
@@ -109,8 +109,22 @@ def compiled_ir(state: np.ndarray, sensed: np.ndarray, radius: float, walls) -> 
     return ir
 
 
-def _light(position, heading, lamps, radius, seg_a, seg_b, walls) -> np.ndarray:
-    """(n, 8) light readings: the lamps' rays of :func:`_numpy_sense`, cast on their own."""
+def compiled_observation(state: np.ndarray, alive: np.ndarray, opponents: np.ndarray, radius: float, walls,
+                         fov: float, obs: np.ndarray) -> np.ndarray:
+    """The IR readings (n, 8) of :func:`compiled_ir` (the ``alive`` robots sensed), returned and
+    written into ``obs[:, :8]`` (float32), and the rod camera images of the opponents each robot
+    sees (``opponents & alive``, :func:`rod_camera`) into ``obs[:, 8:18]``: one kernel call."""
+    ir = np.empty((state.shape[0], N_IR))
+    kernels.sense_kernel(state, alive, opponents, radius, radius * radius, SENSOR_POSITION_ANGLES, SENSOR_DIRECTIONS,
+                         IR_CONE, walls.full, IR_RANGE, EPS_T, _U_HALF, IR_TABLE_DISTANCE, _IR_TABLE_VALUE,
+                         _IR_TABLE_SLOPES, 0.5 * fov, fov / N_PIXELS, N_PIXELS, ir, obs)
+    return ir
+
+
+def lamp_light(position, heading, lamps, radius, seg_a, seg_b, walls) -> np.ndarray:
+    """(n, 8) light readings of the lamps ``lamps`` (n, n) marks (see :func:`sense`): the lamps'
+    rays of :func:`sense`'s numpy path cast on their own, against ``walls``
+    (:func:`robo_arena.sim.raycast.segment_table` of ``seg_a, seg_b``)."""
     n = len(position)
     origins, axes = sensor_origins(position, heading, radius)
     rows, cosine, lit, lamp_o, lamp_d, lamp_distance = _lamp_rays(position, origins, axes, lamps)

@@ -21,7 +21,7 @@ import numpy as np
 from robo_arena.envs.predator_prey import kernels, sensors
 from robo_arena.envs.predator_prey.arenas import Arena, check_random_arena_fits, make_arena, start_slots
 from robo_arena.envs.predator_prey.config import PredatorPreyConfig
-from robo_arena.sim import compiled, drive
+from robo_arena.sim import compiled, drive, robot_kernels
 from robo_arena.sim.raycast import segment_table
 from robo_arena.sim.robots import NO_COLLISION, build_robot_space, check_starts_apart
 
@@ -79,6 +79,7 @@ class PredatorPreySimulation:
         self._build_space(pose)
         self.steps = 0
         self.alive = np.ones(n, bool)  # in the epoch (a captured prey leaves it)
+        self._prey_left = self.n_prey  # prey still in the epoch
         self.captured = np.zeros(n, bool)
         self.captured_by = np.full(n, -1, np.int64)
         self.time_to_contact = np.full(n, config.max_cycles, np.int64)  # motor cycles
@@ -127,11 +128,18 @@ class PredatorPreySimulation:
         Rows of robots that have left the epoch are ignored.
         """
         config, spec = self.config, self.spec
-        self.commands = np.where(self.alive[:, None], np.minimum(np.maximum(commands, -1.0), 1.0), 0.0)
         alive_before = self.alive.copy()
         distance_before = self._nearest_opponent_distance(alive_before) if config.reward == "shaped" else None
-        v_left, v_right = drive.wheel_speeds(self.commands, spec.max_wheel_speed)
+        if compiled.enabled():
+            self.commands = np.empty((self.n, 2))
+            v_left, v_right = np.empty(self.n), np.empty(self.n)
+            robot_kernels.wheel_commands(np.asarray(commands, dtype=np.float64), self.alive, spec.max_wheel_speed,
+                                         self.commands, v_left, v_right)
+        else:
+            self.commands = np.where(self.alive[:, None], np.clip(commands, -1.0, 1.0), 0.0)
+            v_left, v_right = drive.wheel_speeds(self.commands, spec.max_wheel_speed)
         captured_now = np.zeros(self.n, bool)
+        any_capture = False
         touched = np.zeros(self.n, bool)
         dt = self.dt / SUBSTEPS
         state = self._state  # the bodies as the last read left them (nothing moves them in between)
@@ -142,10 +150,10 @@ class PredatorPreySimulation:
             self.space.step(dt)
             state = self.states.read()
             if not self.contacts.contacts:
-                self._correction[:] = 0.0
+                self._correction.fill(0.0)
                 continue
             in_contact = np.zeros(self.n, bool)
-            captured_now |= self._handle_contacts(touched, in_contact, state)
+            any_capture |= self._handle_contacts(touched, in_contact, state, captured_now)
             # pymunk moves the bodies with the velocities written before the step and only
             # then solves the contacts: carry the solver's correction of a touching robot's
             # velocity into the next step, so that robots push and slide instead of overlapping.
@@ -157,14 +165,15 @@ class PredatorPreySimulation:
         self._set_state(state)
         self.collisions += touched
         self._sense()
-        over = bool(not self.alive[self._is_prey].any()) or self.steps >= config.max_cycles
-        reward = self._reward(alive_before, captured_now, over, distance_before)
+        over = self._prey_left == 0 or self.steps >= config.max_cycles
+        reward = self._reward(alive_before, captured_now if any_capture else None, over, distance_before)
         return StepEvents(reward, captured_now, over)
 
-    def _handle_contacts(self, touched: np.ndarray, in_contact: np.ndarray, state: np.ndarray) -> np.ndarray:
+    def _handle_contacts(self, touched: np.ndarray, in_contact: np.ndarray, state: np.ndarray,
+                         captured: np.ndarray) -> bool:
         """Sort the contacts of the last physics step (``state``: the bodies after it) into
-        captures and collisions."""
-        captured = np.zeros(self.n, bool)
+        captures (marked in ``captured``; True if there was one) and collisions."""
+        any_capture = False
         for contact in self.contacts.drain():
             i, j = self.body_index.get(contact.body_a), self.body_index.get(contact.body_b)
             if i is None or j is None:  # a robot against a wall or box
@@ -184,13 +193,14 @@ class PredatorPreySimulation:
             pixel = int(sensors.rod_pixel_index(np.array(bearing), self.config.rod_fov))
             if pixel in sensors.CENTRE_PIXELS:
                 self._capture(predator, prey)
-                captured[prey] = True
+                captured[prey] = any_capture = True
             else:
                 touched[i] = touched[j] = True
-        return captured
+        return any_capture
 
     def _capture(self, predator: int, prey: int) -> None:
         self.alive[prey] = False
+        self._prey_left -= 1
         self.captured[prey] = True
         self.captured_by[prey] = predator
         self.time_to_contact[prey] = self.steps + 1  # the cycle now being simulated
@@ -204,13 +214,16 @@ class PredatorPreySimulation:
 
     def _reward(self, alive_before, captured_now, over, distance_before) -> np.ndarray:
         """Seed 004 Eq. 4 at the end (of the epoch for predators, of its life for a prey),
-        plus Eq. 5 for the prey (``avoidance``) or a distance term (``shaped``)."""
+        plus Eq. 5 for the prey (``avoidance``) or a distance term (``shaped``).
+        ``captured_now`` is None when no prey was captured in the cycle."""
         config, T = self.config, float(self.config.max_cycles)
         prey = self._is_prey
         reward = np.zeros(self.n)
-        if over or captured_now.any():
+        if over or captured_now is not None:
             prey_fitness = self.time_to_contact[prey] / T  # Tc / T (T if never caught)
-            ends = captured_now | (alive_before & prey & over)
+            ends = alive_before & prey & over
+            if captured_now is not None:
+                ends |= captured_now
             reward[ends] = self.time_to_contact[ends] / T
             if over:
                 reward[self.is_predator] = float(np.mean(1.0 - prey_fitness))
@@ -238,14 +251,24 @@ class PredatorPreySimulation:
         return np.where(np.isfinite(gap), gap, 0.0)
 
     def _sense(self) -> None:
-        """IR (and light) readings of the current state, cached for observe() and Eq. 5."""
+        """The observations of the current state (IR, rod camera, light), cached for observe(),
+        and the IR readings for Eq. 5."""
         lamps = self.opponents & self.alive[None, :] if self.config.light_sensors else None
-        if compiled.enabled() and lamps is None:
-            self._ir, self._light = sensors.compiled_ir(self._state, self.alive, self.spec.radius, self._walls), None
-            return
-        self._ir, self._light = sensors.sense(
-            self.position, self.heading, self.alive, lamps, self.spec.radius, self.seg_a, self.seg_b, self._walls
-        )
+        obs = np.empty((self.n, self.obs_size), np.float32)
+        if compiled.enabled():
+            self._ir = sensors.compiled_observation(self._state, self.alive, self.opponents, self.spec.radius,
+                                                    self._walls, self.config.rod_fov, obs)
+            if lamps is not None:
+                obs[:, sensors.N_IR + sensors.N_PIXELS :] = sensors.lamp_light(
+                    self.position, self.heading, lamps, self.spec.radius, self.seg_a, self.seg_b, self._walls)
+        else:
+            self._ir, light = sensors.sense(self.position, self.heading, self.alive, lamps, self.spec.radius,
+                                            self.seg_a, self.seg_b, self._walls)
+            obs[:, : sensors.N_IR] = self._ir
+            obs[:, sensors.N_IR : sensors.N_IR + sensors.N_PIXELS] = self.rod_images()
+            if light is not None:
+                obs[:, sensors.N_IR + sensors.N_PIXELS :] = light
+        self._obs = obs
 
     def _read_state(self) -> None:
         self._set_state(self.states.read())
@@ -269,12 +292,7 @@ class PredatorPreySimulation:
 
     def observe(self) -> np.ndarray:
         """(n, obs_size) float32: 8 IR, 10 rod pixels, then (light_sensors=True) 8 ambient light."""
-        obs = np.empty((self.n, self.obs_size), np.float32)
-        obs[:, : sensors.N_IR] = self._ir
-        obs[:, sensors.N_IR : sensors.N_IR + sensors.N_PIXELS] = self.rod_images()
-        if self._light is not None:
-            obs[:, sensors.N_IR + sensors.N_PIXELS :] = self._light
-        return obs
+        return self._obs.copy()
 
     def fitness(self) -> np.ndarray:
         """(n,) seed 004 Eq. 4 fitness so far: prey Tc/T, predators the mean of 1 - Tc/T over prey."""

@@ -127,6 +127,33 @@ def test_rod_and_opponent_kernels_equal_numpy_on_random_poses():
         np.testing.assert_array_equal(gap, np.where(np.isfinite(d), d, 0.0))
 
 
+def test_observation_kernel_equals_the_numpy_sensors_on_random_poses():
+    for arena, position, heading, alive, rng in _scenes(6):
+        n = len(position)
+        opponents = rng.random((n, n)) < 0.6
+        fov = float(np.radians(rng.uniform(10.0, 180.0)))
+        walls = segment_table(*arena.segments())
+        obs = np.full((n, sensors.N_IR + sensors.N_PIXELS), np.nan, np.float32)
+        ir = sensors.compiled_observation(_state(position, heading), alive, opponents, R, walls, fov, obs)
+        with compiled.use_compiled(False):
+            ir_ref = sensors.sense(position, heading, alive, None, R, *arena.segments())[0]
+        image = sensors.rod_camera(sensors.bearings(position, heading), opponents & alive[None, :], fov)
+        np.testing.assert_array_equal(ir, ir_ref)
+        np.testing.assert_array_equal(obs, np.concatenate([ir_ref, image], axis=1).astype(np.float32))
+
+
+def test_wheel_command_kernel_equals_numpy():
+    rng = np.random.default_rng(7)
+    commands = rng.uniform(-1.5, 1.5, (3000, 2))
+    moving = rng.random(3000) < 0.7
+    clipped, v_left, v_right = np.empty((3000, 2)), np.empty(3000), np.empty(3000)
+    robot_kernels.wheel_commands(commands, moving, drive.KHEPERA.max_wheel_speed, clipped, v_left, v_right)
+    expected = np.where(moving[:, None], np.clip(commands, -1.0, 1.0), 0.0)
+    np.testing.assert_array_equal(clipped, expected)
+    for got, want in zip((v_left, v_right), drive.wheel_speeds(expected, drive.KHEPERA.max_wheel_speed)):
+        np.testing.assert_array_equal(got, want)
+
+
 def test_drive_kernel_equals_numpy():
     rng = np.random.default_rng(5)
     n = 3000

@@ -148,8 +148,7 @@ class PredatorPreyEnv(SimulationEnv):
         sim = self.sim
         events = sim.step(commands)
         observations = sim.observe()
-        all_caught = not sim.alive[~sim.is_predator].any()
-        ended = (sim.captured | (sim.is_predator & all_caught)).tolist()
+        ended = (sim.captured | sim.is_predator).tolist() if sim.all_caught else sim.captured.tolist()
         truncate_all = sim.steps >= self.config.max_cycles
         return self._step_results(stepping, rows, observations, events.reward.tolist(), ended,
                                   truncate_all, events.episode_over)

@@ -280,6 +280,11 @@ class PredatorPreySimulation:
         self.position = state[:, 1:3]
 
     # --------------------------------------------------------------- queries
+    @property
+    def all_caught(self) -> bool:
+        """Whether every prey has been captured."""
+        return self._prey_left == 0
+
     def rod_images(self) -> np.ndarray:
         """(n, 10) rod camera images of every robot."""
         if compiled.enabled():

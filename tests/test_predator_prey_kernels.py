@@ -44,7 +44,7 @@ def _scenes(seed):
 
 
 def test_ir_and_light_kernels_equal_numpy_on_random_poses():
-    seen_robot = seen_wall = 0
+    seen_robot = seen_wall = seen_lamp = 0
     for arena, position, heading, sensed, rng in _scenes(1):
         seg_a, seg_b = arena.segments()
         n = len(position)
@@ -55,10 +55,12 @@ def test_ir_and_light_kernels_equal_numpy_on_random_poses():
             np.testing.assert_array_equal(ir, ir_ref)
             if lamp is not None:
                 np.testing.assert_array_equal(light, light_ref)
+                seen_lamp += int((light_ref > 0).sum())
         with compiled.use_compiled(False):
             seen_wall += int((sensors.ir_readings(position, heading, np.zeros(n, bool), R, seg_a, seg_b) > 0).sum())
             seen_robot += int((ir_ref > 0).sum())
     assert seen_wall > 1000 and seen_robot > seen_wall  # the rays hit walls, boxes and bodies
+    assert seen_lamp > 1000
 
 
 def test_sense_with_a_kept_segment_table_equals_sense_without():

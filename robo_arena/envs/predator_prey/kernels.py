@@ -8,6 +8,8 @@
 * :func:`rod_kernel`: the rod camera images (:func:`~robo_arena.envs.predator_prey.sensors.bearings`
   and :func:`~robo_arena.envs.predator_prey.sensors.rod_camera`) of every robot;
 * :func:`sense_kernel`: both, written into the observation rows as well;
+* :func:`light_kernel`: the ambient light readings (the lamps' rays of
+  :func:`~robo_arena.envs.predator_prey.sensors.sense`);
 * :func:`nearest_opponent_kernel`: the distance from each robot to its nearest present opponent.
 
 Each repeats its numpy counterpart's arithmetic operation by operation
@@ -92,6 +94,62 @@ def sense_kernel(state, alive, opponents, radius, r2, position_angles, direction
     for i in range(ir.shape[0]):
         for s in range(n_ir):
             obs[i, s] = ir[i, s]
+
+
+@njit
+def light_kernel(state, lamps, radius, position_angles, directions, rhs, min_range, eps_t, u_half, half_distance,
+                 out):
+    """Ambient light readings (n, S) into ``out``: sensor ``s`` of robot ``i`` (on the rim as in
+    :func:`ir_kernel`) sums, over the lamps on the robots ``j`` with ``lamps[i, j]`` (in
+    ascending ``j``), ``cos / (1 + (d / half_distance)^2)`` of each lamp in front of it
+    (``cos > 0``) that the segments of ``rhs`` do not hide, clipped to 1. The rays to the lamps
+    are cast to the farthest lit lamp's distance + 1e-6 (at least ``min_range``), as the numpy
+    path casts them all together."""
+    n = state.shape[0]
+    n_sensors = position_angles.shape[0]
+    max_range = -np.inf
+    for i in range(n):
+        for s in range(n_sensors):
+            ox, oy, ax, ay = _rim_sensor(state, i, s, radius, position_angles, directions)
+            for j in range(n):
+                if lamps[i, j]:
+                    tx = state[j, 1] - ox
+                    ty = state[j, 2] - oy
+                    d = math.hypot(tx, ty)
+                    scale = max(d, 1e-12)
+                    if max(tx / scale * ax + ty / scale * ay, 0.0) > 0.0 and d > max_range:
+                        max_range = d
+    max_range = max(min_range, max_range + 1e-6)
+    for i in range(n):
+        for s in range(n_sensors):
+            ox, oy, ax, ay = _rim_sensor(state, i, s, radius, position_angles, directions)
+            reading = 0.0
+            for j in range(n):
+                if not lamps[i, j]:
+                    continue
+                tx = state[j, 1] - ox
+                ty = state[j, 2] - oy
+                d = math.hypot(tx, ty)
+                scale = max(d, 1e-12)
+                ux = tx / scale
+                uy = ty / scale
+                cosine = max(ux * ax + uy * ay, 0.0)
+                if cosine > 0.0:
+                    hit = ray_segment_table_distance(ox, oy, ux, uy, rhs, max_range, eps_t, u_half)
+                    if hit >= d - 1e-9:
+                        ratio = d / half_distance
+                        reading += cosine / (1.0 + ratio * ratio)
+            out[i, s] = min(reading, 1.0)
+
+
+@njit
+def _rim_sensor(state, i, s, radius, position_angles, directions):
+    """Rim position and axis direction ``(ox, oy, ax, ay)`` of sensor ``s`` of robot ``i``."""
+    h = state[i, 0]
+    rim = h + position_angles[s]
+    axis = h + directions[s]
+    return (state[i, 1] + radius * math.cos(rim), state[i, 2] + radius * math.sin(rim), math.cos(axis),
+            math.sin(axis))
 
 
 @njit

@@ -124,8 +124,17 @@ def compiled_observation(state: np.ndarray, alive: np.ndarray, opponents: np.nda
 def lamp_light(position, heading, lamps, radius, seg_a, seg_b, walls) -> np.ndarray:
     """(n, 8) light readings of the lamps ``lamps`` (n, n) marks (see :func:`sense`): the lamps'
     rays of :func:`sense`'s numpy path cast on their own, against ``walls``
-    (:func:`robo_arena.sim.raycast.segment_table` of ``seg_a, seg_b``)."""
+    (:func:`robo_arena.sim.raycast.segment_table` of ``seg_a, seg_b``); one call of
+    :func:`~robo_arena.envs.predator_prey.kernels.light_kernel` where the kernels are on."""
     n = len(position)
+    if compiled.enabled():
+        state = np.empty((n, 3))
+        state[:, 0] = heading
+        state[:, 1:3] = position
+        light = np.empty((n, N_LIGHT))
+        kernels.light_kernel(state, np.asarray(lamps, dtype=bool), radius, SENSOR_POSITION_ANGLES, SENSOR_DIRECTIONS,
+                             walls.full, IR_RANGE, EPS_T, _U_HALF, LIGHT_HALF_DISTANCE, light)
+        return light
     origins, axes = sensor_origins(position, heading, radius)
     rows, cosine, lit, lamp_o, lamp_d, lamp_distance = _lamp_rays(position, origins, axes, lamps)
     readings = np.zeros((n, N_LIGHT))

@@ -154,14 +154,7 @@ class PredatorPreyEnv(SimulationEnv):
                                   truncate_all, events.episode_over)
 
     def _infos(self, agents: list[str]) -> dict:
-        sim = self.sim
-        rows = list(zip(
-            (sim.captured | (sim.captures > 0)).tolist(),
-            sim.time_to_contact.tolist(),
-            sim.collisions.tolist(),
-            sim.captures.tolist(),
-            sim.fitness().tolist(),
-        ))
+        rows = self.sim.info_rows()
         infos = {}
         for agent in agents:
             captured, tc, collisions, captures, fitness = rows[self.agent_index[agent]]

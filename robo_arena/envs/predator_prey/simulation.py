@@ -89,6 +89,7 @@ class PredatorPreySimulation:
         self._correction = np.zeros((n, 3))  # contact correction of the body velocities
         self.avoidance = np.zeros(n)  # running Eq. 5 integral of each prey
         self._fitness = None  # fitness() until the next capture
+        self._info_rows = None  # info_rows() until the next capture or collision
         self._read_state()
         self._sense()
 
@@ -139,7 +140,7 @@ class PredatorPreySimulation:
             self.commands = np.where(self.alive[:, None], np.clip(commands, -1.0, 1.0), 0.0)
             v_left, v_right = drive.wheel_speeds(self.commands, spec.max_wheel_speed)
         captured_now = np.zeros(self.n, bool)
-        any_capture = False
+        any_capture = contacts = False
         touched = np.zeros(self.n, bool)
         dt = self.dt / SUBSTEPS
         state = self._state  # the bodies as the last read left them (nothing moves them in between)
@@ -152,6 +153,7 @@ class PredatorPreySimulation:
             if not self.contacts.contacts:
                 self._correction.fill(0.0)
                 continue
+            contacts = True
             in_contact = np.zeros(self.n, bool)
             any_capture |= self._handle_contacts(touched, in_contact, state, captured_now)
             # pymunk moves the bodies with the velocities written before the step and only
@@ -163,7 +165,9 @@ class PredatorPreySimulation:
             self._correction = np.where(keep[:, None], state[:, 3:6] - command, 0.0)
         self.steps += 1
         self._set_state(state)
-        self.collisions += touched
+        if contacts:
+            self.collisions += touched
+            self._info_rows = None
         self._sense()
         over = self._prey_left == 0 or self.steps >= config.max_cycles
         reward = self._reward(alive_before, captured_now if any_capture else None, over, distance_before)
@@ -207,7 +211,7 @@ class PredatorPreySimulation:
         if self.captures[predator] == 0:
             self.time_to_contact[predator] = self.steps + 1
         self.captures[predator] += 1
-        self._fitness = None
+        self._fitness = self._info_rows = None
         self.shapes[prey].filter = NO_COLLISION  # parked: no longer collides or is sensed
         self.bodies[prey].velocity = (0.0, 0.0)
         self.bodies[prey].angular_velocity = 0.0
@@ -298,6 +302,19 @@ class PredatorPreySimulation:
     def observe(self) -> np.ndarray:
         """(n, obs_size) float32: 8 IR, 10 rod pixels, then (light_sensors=True) 8 ambient light."""
         return self._obs.copy()
+
+    def info_rows(self) -> list[tuple]:
+        """Per robot, as Python values: whether it was captured or caught a prey, its
+        time_to_contact, collisions, captures and :meth:`fitness` (kept until they change)."""
+        if self._info_rows is None:
+            self._info_rows = list(zip(
+                (self.captured | (self.captures > 0)).tolist(),
+                self.time_to_contact.tolist(),
+                self.collisions.tolist(),
+                self.captures.tolist(),
+                self.fitness().tolist(),
+            ))
+        return self._info_rows
 
     def fitness(self) -> np.ndarray:
         """(n,) seed 004 Eq. 4 fitness so far: prey Tc/T, predators the mean of 1 - Tc/T over prey."""

@@ -34,31 +34,6 @@ def test_body_states_of_several_spaces_are_rows_space_after_space():
     assert np.array_equal(single.read(), states.read()[2:])
 
 
-def test_body_states_direct_calls_equal_pymunk_batch_functions():
-    first, _ = _space_with_bodies([(1.0, 2.0), (3.0, 4.0)])
-    second, second_bodies = _space_with_bodies([(5.0, 6.0), (7.0, 8.0), (9.0, 10.0)])
-    space_wall = make_space()  # a static shape: the batch API visits the static body too
-    space_wall.add(pymunk.Segment(space_wall.static_body, (0, 0), (1, 0), 0.1))
-    states = BodyStates([first, second], [2, 3])
-    public = BodyStates([first, second], [2, 3])
-    assert states._direct is not None
-    public._direct = None  # pymunk.batch's own functions
-    rng = np.random.default_rng(0)
-    for _ in range(5):
-        velocities = rng.normal(size=(5, 3))
-        states.write_velocities(velocities)
-        first.step(0.1)
-        second.step(0.1)
-        assert np.array_equal(states.read(), public.read())
-        public.write_velocities(velocities[::-1].copy())
-        assert np.array_equal(states.read()[:, 3:6], velocities[::-1])
-    body = pymunk.Body(1.0, 1.0)
-    body.position = (0.5, 0.5)
-    space_wall.add(body, pymunk.Circle(body, 0.2))
-    with_static = BodyStates(space_wall, 1)
-    assert np.array_equal(with_static.read()[:, 1:3], [[0.5, 0.5]])
-
-
 def test_body_states_needs_one_count_per_space():
     space, _ = _space_with_bodies([(0.0, 0.0)])
     with pytest.raises(ValueError, match="2 spaces but 1 dynamic body counts"):

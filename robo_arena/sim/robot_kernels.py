@@ -51,18 +51,33 @@ def _numpy_fuses_segment_dots() -> bool:
 
 FUSED_SEGMENT_DOT = _numpy_fuses_segment_dots()
 
-if compiled.AVAILABLE and FUSED_SEGMENT_DOT:
-    from robo_arena.sim.compiled import _fma
+if compiled.AVAILABLE:
+    from llvmlite import ir as _ir
+    from numba import types as _types
+    from numba.extending import intrinsic as _intrinsic
 
+    @_intrinsic
+    def fma(typingctx, x, y, z):
+        """``x * y + z`` rounded once (LLVM's ``llvm.fma.f64``), in compiled code only."""
+        signature = _types.float64(_types.float64, _types.float64, _types.float64)
+
+        def codegen(context, builder, sig, args):
+            double = _ir.DoubleType()
+            function = builder.module.declare_intrinsic("llvm.fma", [double], _ir.FunctionType(double, [double] * 3))
+            return builder.call(function, args)
+
+        return signature, codegen
+
+if compiled.AVAILABLE and FUSED_SEGMENT_DOT:
     @njit
     def segment_row_dot(l0, l1, l2, l3, l4, l5, rhs, m):
         """``sum_k l_k rhs[k, m]`` as numpy's ``dot`` rounds it (a chain of fused multiply-adds)."""
         acc = l0 * rhs[0, m]
-        acc = _fma(l1, rhs[1, m], acc)
-        acc = _fma(l2, rhs[2, m], acc)
-        acc = _fma(l3, rhs[3, m], acc)
-        acc = _fma(l4, rhs[4, m], acc)
-        return _fma(l5, rhs[5, m], acc)
+        acc = fma(l1, rhs[1, m], acc)
+        acc = fma(l2, rhs[2, m], acc)
+        acc = fma(l3, rhs[3, m], acc)
+        acc = fma(l4, rhs[4, m], acc)
+        return fma(l5, rhs[5, m], acc)
 else:
     @njit
     def segment_row_dot(l0, l1, l2, l3, l4, l5, rhs, m):

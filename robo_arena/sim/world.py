@@ -14,8 +14,7 @@ Conventions (pymunk 7):
   calls the callbacks never leaks into game logic beyond the list order, which is
   deterministic for a given space history.
 * :class:`BodyStates` reads and writes the state of all dynamic bodies with one
-  ``pymunk.batch`` call each, instead of one Python attribute access per body (the batch
-  calls' cffi records built once, see :class:`_DirectBatch`).
+  ``pymunk.batch`` call each, instead of one Python attribute access per body.
 """
 
 from __future__ import annotations
@@ -130,56 +129,6 @@ _STATE_FIELDS = (
 _VELOCITY_FIELDS = pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY
 
 
-class _DirectBatch:
-    """``pymunk.batch.get_space_bodies`` and ``set_space_bodies`` for fixed buffers, fields and
-    spaces, with the cffi records those functions build on every call built once (from pymunk
-    7's batch module: its ``ffi``, ``lib`` and batched iterator functions, the same C calls).
-    :func:`direct_batch` gives None where this pymunk lacks them; the public functions serve then."""
-
-    def __init__(self, spaces, read_buffer, write_buffers):
-        ffi, lib = pymunk.batch.ffi, pymunk.batch.lib
-        self._ffi = ffi
-        self._float_size = ffi.sizeof("cpFloat")
-        self._each_body = lib.cpSpaceEachBody
-        self._get = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
-        self._set = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
-        self._spaces = [space._space for space in spaces]
-        self._read_array = read_buffer._float_arr
-        self._read_data = self._record(read_buffer, _STATE_FIELDS)
-        self._writes = [(self._record(buffer, _VELOCITY_FIELDS), buffer._float_arr) for buffer in write_buffers]
-
-    def _record(self, buffer, fields):
-        data = self._ffi.new("pmBatchedData *")
-        data.fields = fields.value
-        data.floatArray = buffer._float_arr
-        data.intArray = buffer._int_arr
-        return data
-
-    def read(self) -> np.ndarray:
-        """Every space's bodies, as ``get_space_bodies`` into the cleared read buffer: a flat view."""
-        array = self._read_array
-        array.num = 0
-        for space in self._spaces:
-            self._each_body(space, self._get, self._read_data)
-        return np.frombuffer(self._ffi.buffer(array.arr, self._float_size * array.num), dtype=np.float64)
-
-    def write(self, k: int) -> None:
-        """``set_space_bodies`` of space ``k`` from its write buffer."""
-        data, array = self._writes[k]
-        count = array.num
-        array.num = 0
-        self._each_body(self._spaces[k], self._set, data)
-        array.num = count
-
-
-def direct_batch(spaces, read_buffer, write_buffers) -> _DirectBatch | None:
-    """A :class:`_DirectBatch`, or None where pymunk's batch module does not have its parts."""
-    try:
-        return _DirectBatch(spaces, read_buffer, write_buffers)
-    except (AttributeError, TypeError):  # pragma: no cover - another pymunk layout
-        return None
-
-
 class BodyStates:
     """Batched access to the dynamic bodies of one space, or of several spaces in turn.
 
@@ -223,7 +172,6 @@ class BodyStates:
             dynamic_rows.extend(range(row, row + count))
             row += n_visited
         self._dynamic_rows = np.asarray(dynamic_rows, dtype=np.intp)  # rows of a read's buffer
-        self._direct = direct_batch(self.spaces, self._read_buffer, [write[1] for write in self._writes])
 
     def __getstate__(self) -> dict:
         # The buffers are rebuilt on first use after unpickling: the spaces may still be being
@@ -240,23 +188,16 @@ class BodyStates:
 
     def read(self) -> np.ndarray:
         self._ensure_buffers()
-        if self._direct is not None:
-            rows = self._direct.read().reshape(-1, 6)
-        else:
-            self._read_buffer.clear()
-            for space in self.spaces:
-                pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
-            rows = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 6)
+        self._read_buffer.clear()
+        for space in self.spaces:
+            pymunk.batch.get_space_bodies(space, _STATE_FIELDS, self._read_buffer)
+        rows = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 6)
         if len(self.spaces) == 1:
             return rows[: self.n_dynamic].copy()
         return rows.take(self._dynamic_rows, axis=0)
 
     def write_velocities(self, velocities: np.ndarray) -> None:
         self._ensure_buffers()
-        direct = self._direct
-        for k, (space, buffer, rows, start, stop) in enumerate(self._writes):
+        for space, buffer, rows, start, stop in self._writes:
             rows[: stop - start] = velocities[start:stop]
-            if direct is not None:
-                direct.write(k)
-            else:
-                pymunk.batch.set_space_bodies(space, _VELOCITY_FIELDS, buffer)
+            pymunk.batch.set_space_bodies(space, _VELOCITY_FIELDS, buffer)

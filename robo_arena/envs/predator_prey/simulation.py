@@ -131,7 +131,8 @@ class PredatorPreySimulation:
         config, spec = self.config, self.spec
         alive_before = self.alive.copy()
         distance_before = self._nearest_opponent_distance(alive_before) if config.reward == "shaped" else None
-        if compiled.enabled():
+        fast = compiled.enabled()
+        if fast:
             self.commands = np.empty((self.n, 2))
             v_left, v_right = np.empty(self.n), np.empty(self.n)
             robot_kernels.wheel_commands(np.asarray(commands, dtype=np.float64), self.alive, spec.max_wheel_speed,
@@ -144,9 +145,14 @@ class PredatorPreySimulation:
         touched = np.zeros(self.n, bool)
         dt = self.dt / SUBSTEPS
         state = self._state  # the bodies as the last read left them (nothing moves them in between)
+        command, velocity = np.empty((self.n, 3)), np.empty((self.n, 3))
         for _ in range(SUBSTEPS):
-            command, velocity = drive.commanded_velocities(state[:, 0], v_left, v_right, spec.axle, self.alive,
-                                                           self._correction)
+            if fast:  # drive.commanded_velocities' kernel, into this step's buffers
+                robot_kernels.diff_drive_velocities(state[:, 0], v_left, v_right, spec.axle, self.alive,
+                                                    self._correction, command, velocity)
+            else:
+                command, velocity = drive.commanded_velocities(state[:, 0], v_left, v_right, spec.axle, self.alive,
+                                                               self._correction)
             self.states.write_velocities(velocity)
             self.space.step(dt)
             state = self.states.read()
@@ -221,8 +227,10 @@ class PredatorPreySimulation:
         plus Eq. 5 for the prey (``avoidance``) or a distance term (``shaped``).
         ``captured_now`` is None when no prey was captured in the cycle."""
         config, T = self.config, float(self.config.max_cycles)
-        prey = self._is_prey
         reward = np.zeros(self.n)
+        if captured_now is None and not over and config.reward == "fitness":
+            return reward
+        prey = self._is_prey
         if over or captured_now is not None:
             prey_fitness = self.time_to_contact[prey] / T  # Tc / T (T if never caught)
             ends = alive_before & prey & over

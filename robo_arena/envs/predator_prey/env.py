@@ -148,21 +148,13 @@ class PredatorPreyEnv(SimulationEnv):
         sim = self.sim
         events = sim.step(commands)
         observations = sim.observe()
-        all_caught = not sim.alive[~sim.is_predator].any()
-        ended = (sim.captured | (sim.is_predator & all_caught)).tolist()
+        ended = (sim.captured | sim.is_predator).tolist() if sim.all_caught else sim.captured.tolist()
         truncate_all = sim.steps >= self.config.max_cycles
         return self._step_results(stepping, rows, observations, events.reward.tolist(), ended,
                                   truncate_all, events.episode_over)
 
     def _infos(self, agents: list[str]) -> dict:
-        sim = self.sim
-        rows = list(zip(
-            (sim.captured | (sim.captures > 0)).tolist(),
-            sim.time_to_contact.tolist(),
-            sim.collisions.tolist(),
-            sim.captures.tolist(),
-            sim.fitness().tolist(),
-        ))
+        rows = self.sim.info_rows()
         infos = {}
         for agent in agents:
             captured, tc, collisions, captures, fitness = rows[self.agent_index[agent]]

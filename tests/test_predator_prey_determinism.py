@@ -1,8 +1,10 @@
 """Same seed, same trajectory: bit for bit, across resets and processes."""
 
 import numpy as np
+import pytest
 
 from robo_arena import predator_prey_v0
+from robo_arena.sim import compiled
 from tests.env_suite import assert_reset_with_seed_restores_the_start, rollout_digests_in_another_process
 from tests.rollout_hash import seeded_rollout_digest
 
@@ -42,3 +44,18 @@ def test_different_seed_different_rollout():
 def test_reset_with_seed_restores_the_start():
     env = predator_prey_v0.parallel_env(arena="random", light_sensors=True)
     assert_reset_with_seed_restores_the_start(env, np.array([0.5, 1.0]))
+
+
+# The seeded rollouts' digests as the numpy reference gives them; the compiled kernels must give
+# the same bits (robo_arena/envs/predator_prey/kernels.py, robo_arena/sim/robot_kernels.py).
+PINNED = {
+    (7, 600): "fca43a7a03a2eddbba8903e2fa2f9dd561aa55c94ea07898a884bd2ca817a3cc",
+    (3, 400): "9a73a463e90839e1ef176d6d532ee2464f4b90fad56f215ecb39fa0a1bc43439",
+}
+
+
+@pytest.mark.parametrize("kernels", ["compiled", "numpy"])
+@pytest.mark.parametrize("seed, steps", list(PINNED))
+def test_rollouts_are_the_pinned_ones(seed, steps, kernels):
+    with compiled.use_compiled(kernels == "compiled"):
+        assert rollout_digest(seed, steps) == PINNED[seed, steps]

@@ -8,12 +8,14 @@ import pytest
 
 from robo_arena import race_v0
 from robo_arena.envs.race import kernels, sensors
-from robo_arena.envs.race.car_dynamics import CarSpec, steer_yaw_gain, substep_velocities
+from robo_arena.envs.race.car_dynamics import CarSpec, steer_yaw_gain, substep_from_state, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.simulation import RaceSimulation
 from robo_arena.envs.race.track_sensing import track_sensing
 from robo_arena.envs.race.tracks import make_track
 from robo_arena.sim import compiled
+from robo_arena.envs.race.heuristic import RaceBBR
+from tests.rollout_hash import hash_step
 from tests.test_race_determinism import rollout_digest
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")
@@ -72,6 +74,112 @@ def test_tyre_model_kernel_equals_numpy(gearbox):
         _assert_same(fast, reference)
 
 
+def _random_states(rng, n):
+    """(n, 6) states ``angle, x, y, vx, vy, omega`` as a read gives them, a tenth near standstill."""
+    state = rng.normal(0.0, 30.0, (n, 6))
+    state[:, 0] = rng.uniform(-4.0, 4.0, n)
+    state[:, 5] = rng.normal(0.0, 1.0, n)
+    state[: n // 10, 3:5] *= 1e-3
+    return state
+
+
+def _random_controls(rng, n):
+    return np.stack([rng.uniform(-1, 1, n), rng.uniform(0, 1, n), rng.uniform(0, 1, n) * (rng.random(n) < 0.3),
+                     rng.integers(-1, 7, n)], axis=1)
+
+
+def test_step_start_kernel_equals_numpy():
+    rng = np.random.default_rng(11)
+    spec = CarSpec()
+    for n in (POSES, 8, 1):
+        for racing_share in (0.8, 1.0, 0.0):
+            controls = _random_controls(rng, n)
+            alive = rng.random(n) < racing_share
+            velocity = _random_states(rng, n)[:, 3:5]  # strided, as the simulation's
+            masked, steer_tan = np.empty((n, 4)), np.empty(n)
+            top = kernels.step_controls_kernel(controls, alive, velocity, spec.max_steer, masked, steer_tan)
+            reference = np.where(alive[:, None], controls, 0.0)
+            np.testing.assert_array_equal(masked, reference)
+            np.testing.assert_array_equal(np.tan(steer_tan) * (1.0 / spec.wheelbase), steer_yaw_gain(spec, reference[:, 0]))
+            speed = np.hypot(velocity[:, 0], velocity[:, 1])
+            assert top == float(speed.max(where=alive, initial=0.0))
+    velocity[0] = np.nan  # numpy's max propagates NaN, and so does the kernel
+    assert np.isnan(kernels.step_controls_kernel(controls, np.ones(1, bool), velocity, 1.0, masked, steer_tan))
+
+
+@pytest.mark.parametrize("gearbox", ["automatic", "manual"])
+def test_substep_from_a_state_read_equals_numpy(gearbox):
+    """The simulation's compiled sub-step (car frame, yaw gain and parking in the kernel) gives
+    numpy's tyre model, with the rows of parked cars zeroed."""
+    rng = np.random.default_rng(12)
+    spec = CarSpec()
+    for n in (POSES, 8, 3, 1):
+        state = _random_states(rng, n)
+        controls = np.where((rng.random(n) < 0.9)[:, None], _random_controls(rng, n), 0.0)
+        racing = rng.random(n) < 0.85
+        gear = None if gearbox == "automatic" else np.rint(controls[:, 3]).astype(np.int64)
+        steer_tan = np.tan(controls[:, 0] * spec.max_steer)
+        for dt in (0.025, 1.0 / 60.0, 0.1):
+            out, gear_out = np.empty((n, 3)), np.empty(n, np.int64)
+            substep_from_state(spec, state, steer_tan, controls, gear, racing, dt, out, gear_out, np.empty(n))
+            with compiled.use_compiled(False):
+                velocity = state[:, 3:5].view(np.complex128)[:, 0]
+                reference, reference_gear = substep_velocities(
+                    spec, state[:, 0], velocity, state[:, 5], steer_yaw_gain(spec, controls[:, 0]), controls[:, 1],
+                    controls[:, 2], gear, dt)
+            reference[~racing] = 0.0
+            np.testing.assert_array_equal(out, reference)
+            np.testing.assert_array_equal(gear_out, reference_gear)
+
+
+@pytest.mark.parametrize("reward", ["progress", "kth"])
+def test_end_of_step_kernel_equals_numpy_progress_laps_and_reward(reward):
+    """Projection, progress, laps (timers, clean laps, finishing) and reward of a control step's
+    end: the compiled kernel against the numpy path, on many cars moved by up to a few edges
+    (hints on the projection window's rim included) around the start line and lap ends."""
+    rng = np.random.default_rng(13)
+    fast, reference = (RaceSimulation(RaceConfig(n_cars=16, reward=reward, max_laps=2), n_races=40) for _ in range(2))
+    for sim in (fast, reference):
+        sim.reset(np.random.default_rng(13))
+    n, track = fast.n, fast.track
+    for shift in (0, 1, fast.projection_window + 2):
+        position, _ = _poses(track, rng, n, off_axis=1.2)
+        exact = track.project(position)
+        lap = rng.integers(0, 2, n)
+        alive_before = rng.random(n) < 0.9
+        crashed = alive_before & (rng.random(n) < 0.1)
+        contact = rng.random(n) < 0.2
+        state = {
+            "position": position,
+            "track_index": (exact.index + rng.integers(-shift, shift + 1, n)) % track.num_points,
+            "s": np.mod(exact.s - rng.uniform(-1.0, 4.0, n), track.length),
+            "lap": lap,
+            # around the start line (net 0) or a lap's end, metres behind or past it
+            "net_distance": np.where(rng.random(n) < 0.3, 0.0, (lap + 1) * track.length) - rng.uniform(-3, 6, n),
+            "car_steps": rng.integers(1, 5000, n),
+            "lap_dirty": rng.random(n) < 0.3,
+            "alive": alive_before & ~crashed,
+        }
+        for sim in (fast, reference):
+            for name, value in state.items():
+                setattr(sim, name, value.copy())
+        with compiled.use_compiled(True):
+            finished, rewards = fast._advance_compiled(alive_before, crashed, contact)
+            if rewards is None:
+                rewards = fast._reward(alive_before, crashed)
+        with compiled.use_compiled(False):
+            reference_finished = reference._update_progress(alive_before & ~crashed, contact)
+            reference_rewards = reference._reward(alive_before, crashed)
+        assert reference_finished.any() and (reference.lap > lap).sum() > 10  # laps were booked
+        np.testing.assert_array_equal(finished, reference_finished)
+        np.testing.assert_array_equal(rewards, reference_rewards)
+        for name in ("s", "track_index", "progress", "net_distance", "lap", "clean_laps", "lap_dirty",
+                     "lap_start_time", "alive", "finished"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(reference, name), err_msg=name)
+        _assert_same(tuple(fast.projection), tuple(reference.projection))
+        assert fast.lap_times == reference.lap_times
+
+
 @pytest.mark.parametrize("track_name", ["circuit", "oval", "random"])
 def test_rays_kernel_equals_numpy(track_name):
     rng = np.random.default_rng(2)
@@ -124,6 +232,65 @@ def test_opponents_kernel_equals_numpy_and_the_all_pairs_sensor():
 
 def test_race_rollout_hash_is_the_same_compiled_or_not():
     fast, reference = _both(lambda: rollout_digest(7, steps=600))
+    assert fast == reference
+
+
+def _driving_rollout(config, seed=5, steps=300):
+    """SHA-256 of a seeded rollout of random driving (full-ish throttle, so that cars crash),
+    resets included, and the count of each way an agent's episode ended."""
+    env = race_v0.parallel_env(**config)
+    space = env.action_space(env.possible_agents[0])
+    rng = np.random.default_rng(seed)
+    digest = hashlib.sha256()
+    ends = {"crashed": 0, "finished": 0, "stalled": 0, "truncated": 0}
+    env.reset(seed=seed)
+    for _ in range(steps):
+        if not env.agents:
+            env.reset()
+        if hasattr(space, "nvec"):
+            actions = {agent: rng.integers(0, space.nvec) for agent in env.agents}
+        else:
+            actions = {agent: np.array([rng.uniform(-1, 1), rng.uniform(0.5, 1), rng.uniform(0, 0.1), rng.uniform(-1, 6)]
+                                       [: space.shape[0]]) for agent in env.agents}
+        step = env.step(actions)
+        hash_step(digest, *step)
+        digest.update(env.state().tobytes())
+        for agent, info in step[4].items():
+            for key in ("crashed", "finished", "stalled"):
+                ends[key] += bool(info.get(key)) and (step[2][agent] or step[3][agent])
+            ends["truncated"] += step[3][agent]
+    return digest.hexdigest(), ends
+
+
+@pytest.mark.parametrize("config", [
+    dict(n_cars=1),
+    dict(n_cars=8),
+    dict(n_cars=3, gearbox="manual", crash="damage", damage_model="impulse", max_steps=120),
+    dict(n_cars=4, start="spread", reward="kth", stall_distance=20.0, stall_seconds=2.0),
+    dict(n_cars=2, track="kth_circuit", action_type="discrete", max_steps=100),
+], ids=["1car", "8cars", "manual-damage", "kth-stall", "discrete"])
+def test_env_rollouts_of_the_default_sensors_are_the_same_compiled_or_not(config):
+    """Whole episodes (observations, rewards, flags, infos, state) of the compiled step and
+    observation against numpy's, with crashes, damage, stalls and resets."""
+    fast, reference = _both(lambda: _driving_rollout(config))
+    assert reference[1]["crashed"] + reference[1]["truncated"] > 0  # episodes ended
+    assert fast == reference
+
+
+def test_laps_of_the_bbr_driver_are_the_same_compiled_or_not():
+    def laps():
+        env = race_v0.parallel_env(n_cars=2, max_laps=1, car_collisions=False, max_steps=1200)
+        driver = RaceBBR.for_env(env)
+        observations, _ = env.reset(seed=2)
+        digest = hashlib.sha256()
+        while env.agents:
+            step = env.step(driver({agent: observations[agent] for agent in env.agents}))
+            hash_step(digest, *step)
+            observations = step[0]
+        return digest.hexdigest(), env.sim.lap.tolist(), [len(times) for times in env.sim.lap_times]
+
+    fast, reference = _both(laps)
+    assert reference[1] == [1, 1]  # both cars finished their lap
     assert fast == reference
 
 

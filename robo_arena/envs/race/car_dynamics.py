@@ -131,7 +131,8 @@ _CONSTANTS: dict[CarSpec, _Constants] = {}
 _LAST: list = [None, None]  # the last spec asked for and its constants (hashing a CarSpec costs more than looking it up)
 
 
-def _constants(spec: CarSpec) -> _Constants:
+def tyre_constants(spec: CarSpec) -> _Constants:
+    """The per-spec numbers the tyre model's kernels read (computed once per spec)."""
     if spec is _LAST[0]:
         return _LAST[1]
     constants = _CONSTANTS.get(spec)
@@ -162,7 +163,7 @@ def substep_velocities(
     per control step) and ``velocity`` as an (n,) complex array ``vx + i vy``; writes the new
     ``vx, vy, omega`` into ``out`` (n, 3) if given. Complex numbers turn the world-frame
     velocity into the car frame and back with one multiplication each."""
-    k = _constants(spec)
+    k = tyre_constants(spec)
     turn = np.exp(1j * heading)  # the car's axis as a unit complex number
     car_frame = velocity * turn.conjugate()
     if compiled.enabled():
@@ -223,6 +224,24 @@ def _compiled_substep(k, turn, velocity, car_frame, yaw_rate, yaw_gain, throttle
         k.yaw_accel, 1.0 / max(k.slip_recovery_time, dt), dt, out, gear_out,
     )
     return out, gear_out if automatic else gear
+
+
+def substep_from_state(spec: CarSpec, state: np.ndarray, steer_tan: np.ndarray, controls: np.ndarray,
+                       gear: np.ndarray | None, racing: np.ndarray, dt: float, out: np.ndarray, gear_out: np.ndarray,
+                       scratch: np.ndarray) -> None:
+    """:func:`substep_velocities` from a (n, 6) state read (``angle, x, y, vx, vy, omega``) by
+    the compiled kernels, the same floats: ``steer_tan`` (n,) = ``tan(steer * max_steer)`` (numpy's),
+    ``controls`` (n, 4) steer, throttle, brake, gear; ``gear`` (n,) int, or None for the
+    automatic gearbox. Writes ``vx, vy, omega`` into ``out`` (n, 3), 0 in the rows of cars that
+    are not ``racing`` (parked), and the gears into ``gear_out``; ``scratch`` is an (n,) buffer.
+    Only where :func:`robo_arena.sim.compiled.enabled`."""
+    k = tyre_constants(spec)
+    automatic = gear is None
+    kernels.forward_speed_kernel(state, scratch)
+    np.tanh(scratch, out=scratch)  # numpy's tanh (not libm's)
+    kernels.substep_kernel(state, scratch, steer_tan, 1.0 / spec.wheelbase, controls, gear_out if automatic else gear,
+                           automatic, racing, k.shift_up, k.inv_top, k.half_accel, k.drive_limit, k.drag, k.rolling,
+                           k.max_accel, k.yaw_accel, 1.0 / max(k.slip_recovery_time, dt), dt, out, gear_out)
 
 
 def velocity_update(

@@ -31,6 +31,39 @@ SPEED_SCALE = sensors.SPEED_SCALE
 
 
 @njit
+def _tyre_substep(c, s, vx, vy, u, w, tanh_u, yaw, yaw_gain, throttle, brake, automatic, g, shift_up, inv_top,
+                  half_accel, drive_limit, drag, rolling, max_accel, yaw_accel, slip_rate, dt):
+    """One car's sub-step of the tyre and engine model: ``(vx, vy, omega, gear)`` after it.
+
+    ``c, s`` = cos, sin of the heading; ``u, w`` the car-frame velocity; ``g`` the gear, or
+    where ``automatic`` the automatic gearbox's choice for ``u``."""
+    if automatic:
+        g = 1
+        for threshold in shift_up:
+            if threshold <= u:
+                g += 1
+    index = g + 1
+    speed = abs(u)
+    x = speed * inv_top[index]
+    drive = (throttle * half_accel[index]) * (1.5 + x * (1.0 - x)) * (1.0 if x < 1.0 else 0.0)
+    drive = min(max(drive, -drive_limit), drive_limit)
+    resistance = drag * u * speed + rolling * tanh_u
+    u_after_drive = u + (drive - resistance) * dt
+    u_new = math.copysign(max(abs(u_after_drive) - brake * (max_accel * dt), 0.0), u_after_drive)
+    accel_x = (u_new - u) * (1.0 / dt)
+    lateral_capacity = math.sqrt(max(max_accel * max_accel - accel_x * accel_x, 0.0))
+    yaw_limit = lateral_capacity / max(abs(u_new), 1e-3)
+    target_yaw = min(max(u_new * yaw_gain, -yaw_limit), yaw_limit)
+    max_yaw_change = yaw_accel * dt
+    yaw_new = yaw + min(max(target_yaw - yaw, -max_yaw_change), max_yaw_change)
+    desired_lateral = u_new * yaw_new - w * slip_rate
+    accel_y = min(max(desired_lateral, -lateral_capacity), lateral_capacity)
+    # velocity + (accel_x + i accel_y) * (turn * dt)
+    change_x, change_y = complex_product(accel_x, accel_y, c * dt, s * dt)
+    return vx + change_x, vy + change_y, yaw_new, g
+
+
+@njit
 def substep_velocities_kernel(turn, velocity, car_frame, tanh_u, yaw_rate, yaw_gain, throttle, brake, gear,
                               automatic, shift_up, inv_top, half_accel, drive_limit, drag, rolling, max_accel,
                               yaw_accel, slip_rate, dt, out, gear_out):
@@ -40,46 +73,74 @@ def substep_velocities_kernel(turn, velocity, car_frame, tanh_u, yaw_rate, yaw_g
     ``car_frame`` (n,) complex ``u + i w`` and ``tanh_u`` = ``tanh(u)`` come from numpy (its
     ``tanh`` is not libm's, bit for bit); writes ``vx, vy, omega`` into ``out`` (n, 3) and the
     gears used into ``gear_out`` (the automatic choice where ``automatic``, else ``gear``)."""
-    n = turn.shape[0]
-    inv_dt = 1.0 / dt
-    brake_step = max_accel * dt
-    max_yaw_change = yaw_accel * dt
-    for i in range(n):
-        c = turn[i].real
-        s = turn[i].imag
-        vx = velocity[i].real
-        vy = velocity[i].imag
-        u = car_frame[i].real
-        w = car_frame[i].imag
-        if automatic:
-            g = 1
-            for threshold in shift_up:
-                if threshold <= u:
-                    g += 1
-        else:
-            g = gear[i]
+    for i in range(turn.shape[0]):
+        vx, vy, yaw, g = _tyre_substep(
+            turn[i].real, turn[i].imag, velocity[i].real, velocity[i].imag, car_frame[i].real, car_frame[i].imag,
+            tanh_u[i], yaw_rate[i], yaw_gain[i], throttle[i], brake[i], automatic, gear[i], shift_up,
+            inv_top, half_accel, drive_limit, drag, rolling, max_accel, yaw_accel, slip_rate, dt)
+        out[i, 0] = vx
+        out[i, 1] = vy
+        out[i, 2] = yaw
         gear_out[i] = g
-        index = g + 1
-        speed = abs(u)
-        x = speed * inv_top[index]
-        drive = (throttle[i] * half_accel[index]) * (1.5 + x * (1.0 - x)) * (1.0 if x < 1.0 else 0.0)
-        drive = min(max(drive, -drive_limit), drive_limit)
-        resistance = drag * u * speed + rolling * tanh_u[i]
-        u_after_drive = u + (drive - resistance) * dt
-        u_new = math.copysign(max(abs(u_after_drive) - brake[i] * brake_step, 0.0), u_after_drive)
-        accel_x = (u_new - u) * inv_dt
-        lateral_capacity = math.sqrt(max(max_accel * max_accel - accel_x * accel_x, 0.0))
-        yaw_limit = lateral_capacity / max(abs(u_new), 1e-3)
-        target_yaw = min(max(u_new * yaw_gain[i], -yaw_limit), yaw_limit)
-        yaw = yaw_rate[i]
-        yaw_new = yaw + min(max(target_yaw - yaw, -max_yaw_change), max_yaw_change)
-        desired_lateral = u_new * yaw_new - w * slip_rate
-        accel_y = min(max(desired_lateral, -lateral_capacity), lateral_capacity)
-        # velocity + (accel_x + i accel_y) * (turn * dt)
-        change_x, change_y = complex_product(accel_x, accel_y, c * dt, s * dt)
-        out[i, 0] = vx + change_x
-        out[i, 1] = vy + change_y
-        out[i, 2] = yaw_new
+
+
+@njit
+def step_controls_kernel(controls, alive, velocity, max_steer, out, steer_angle):
+    """The start of a control step: ``out`` (n, 4) = ``controls`` where the car is racing,
+    else 0; ``steer_angle`` = the front wheel angle ``steer * max_steer``; returns the top
+    speed ``hypot(vx, vy)`` of the racing cars (0 if none; NaN propagates, as numpy's max)."""
+    top = 0.0
+    for i in range(controls.shape[0]):
+        if alive[i]:
+            for column in range(4):
+                out[i, column] = controls[i, column]
+            speed = math.hypot(velocity[i, 0], velocity[i, 1])
+            if top == top and (speed != speed or speed > top):
+                top = speed
+        else:
+            for column in range(4):
+                out[i, column] = 0.0
+        steer_angle[i] = out[i, 0] * max_steer
+    return top
+
+
+@njit
+def forward_speed_kernel(state, u):
+    """Each car's forward speed ``re((vx + i vy) exp(-i heading))`` from a (n, 6) state read
+    (``angle, x, y, vx, vy, omega``), into ``u`` (n,): the argument of the tyre model's tanh."""
+    for i in range(state.shape[0]):
+        h = state[i, 0]
+        u[i] = complex_product(state[i, 3], state[i, 4], math.cos(h), -math.sin(h))[0]
+
+
+@njit
+def substep_kernel(state, tanh_u, steer_tan, inv_wheelbase, controls, gear, automatic, alive, shift_up, inv_top,
+                   half_accel, drive_limit, drag, rolling, max_accel, yaw_accel, slip_rate, dt, out, gear_out):
+    """One physics sub-step of the tyre and engine model for every car, from a (n, 6) state
+    read: ``substep_velocities`` with the car frame turned here, the yaw gain
+    ``tan(steer * max_steer) / wheelbase`` from ``steer_tan`` (numpy's tan), ``tanh_u`` from
+    numpy's tanh of :func:`forward_speed_kernel`'s speeds, and the rows of cars that are not
+    racing set to 0 (parked). Writes ``vx, vy, omega`` into ``out`` (n, 3), gears into ``gear_out``."""
+    for i in range(state.shape[0]):
+        h = state[i, 0]
+        vx = state[i, 3]
+        vy = state[i, 4]
+        c = math.cos(h)
+        s = math.sin(h)
+        u, w = complex_product(vx, vy, c, -s)  # velocity * conj(exp(i h))
+        new_vx, new_vy, yaw, g = _tyre_substep(
+            c, s, vx, vy, u, w, tanh_u[i], state[i, 5], steer_tan[i] * inv_wheelbase, controls[i, 1], controls[i, 2],
+            automatic, gear[i], shift_up, inv_top, half_accel, drive_limit, drag, rolling, max_accel,
+            yaw_accel, slip_rate, dt)
+        gear_out[i] = g
+        if alive[i]:
+            out[i, 0] = new_vx
+            out[i, 1] = new_vy
+            out[i, 2] = yaw
+        else:
+            out[i, 0] = 0.0
+            out[i, 1] = 0.0
+            out[i, 2] = 0.0
 
 
 @njit
@@ -183,8 +244,50 @@ def progress(s_new, s_old, racing, net_distance, lap, car_steps, dt, length, lap
     return delta, completed
 
 
+@njit
+def progress_reward_kernel(s_new, s_old, alive_before, crashed, net_distance, lap, car_steps, dt, length,
+                           lap_start_time, progress_reward, progress_scale, crash_penalty, delta, completed, reward):
+    """:func:`progress_kernel` for the cars racing through the step (``alive_before`` and not
+    ``crashed`` in it), then, with ``progress_reward``, the progress reward of
+    ``RaceSimulation._reward`` into ``reward`` (``delta * progress_scale - crashed *
+    crash_penalty``, 0 for cars that were not racing). Returns the number of laps completed."""
+    n = s_new.shape[0]
+    racing = np.empty(n, np.bool_)
+    for i in range(n):
+        racing[i] = alive_before[i] and not crashed[i]
+    progress_kernel(s_new, s_old, racing, net_distance, lap, car_steps, dt, length, lap_start_time, delta, completed)
+    laps = 0
+    for i in range(n):
+        if completed[i]:
+            laps += 1
+        if progress_reward:
+            penalty = 1.0 if crashed[i] else 0.0
+            reward[i] = delta[i] * progress_scale - penalty * crash_penalty if alive_before[i] else 0.0
+    return laps
+
+
+@njit
+def advance_kernel(position, hint, window, ax, ay, dnx, dny, ddx, ddy, start, length, vertex_heading, heading_step,
+                   track_length, half_width, index, s, lateral, heading, track_pos, rim, s_old, alive_before, crashed,
+                   net_distance, lap, car_steps, dt, lap_start_time, progress_reward, progress_scale, crash_penalty,
+                   delta, completed, reward):
+    """The end of a control step: :func:`project_near_kernel` of the cars' ``position`` (n, 2),
+    then :func:`progress_reward_kernel` from the new arc lengths ``s``. Returns the laps
+    completed, or -1 (and no progress) where a winner lies on a window's rim: the caller then
+    searches those points in full and runs :func:`progress_reward_kernel` itself."""
+    project_near_kernel(position[:, 0], position[:, 1], hint, window, ax, ay, dnx, dny, ddx, ddy, start, length,
+                        vertex_heading, heading_step, track_length, half_width, index, s, lateral, heading, track_pos,
+                        rim)
+    for i in range(rim.shape[0]):
+        if rim[i]:
+            return -1
+    return progress_reward_kernel(s, s_old, alive_before, crashed, net_distance, lap, car_steps, dt, track_length,
+                                  lap_start_time, progress_reward, progress_scale, crash_penalty, delta, completed,
+                                  reward)
+
+
 @lru_cache(maxsize=32)
-def _edge_arrays(track: Track) -> tuple:
+def edge_arrays(track: Track) -> tuple:
     """A track's centreline edges as the float arrays :func:`project_near_kernel` reads."""
     a, d, dn, vertex_heading, heading_step = track.edge_tables()
     along = np.stack([track.cumulative[:-1], track.edge_length, vertex_heading, heading_step])
@@ -203,7 +306,7 @@ def project_near(track: Track, points: np.ndarray, hint: np.ndarray, window: int
     index = np.empty(k, np.intp)
     fields = [np.empty(k) for _ in range(4)]
     rim = np.empty(k, np.bool_)
-    project_near_kernel(points[:, 0], points[:, 1], hint, window, *_edge_arrays(track), track.length,
+    project_near_kernel(points[:, 0], points[:, 1], hint, window, *edge_arrays(track), track.length,
                         0.5 * track.width, index, *fields, rim)
     result = TrackProjection(index, *fields)
     if rim.any():

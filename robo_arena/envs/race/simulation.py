@@ -33,7 +33,9 @@ import numpy as np
 import pymunk
 
 from robo_arena.envs.race import kernels, sensors
-from robo_arena.envs.race.car_dynamics import GRAVITY, CarSpec, steer_yaw_gain, substep_velocities
+from robo_arena.envs.race.car_dynamics import (
+    GRAVITY, CarSpec, steer_yaw_gain, substep_from_state, substep_velocities,
+)
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.kinematic import KinematicCars, kinematic_turn_and_accel
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
@@ -337,6 +339,9 @@ class RaceSimulation:
         with ``gearbox="manual"``.
         """
         record_simulation_call()
+        if (self.kinematic is None and compiled.enabled() and type(controls) is np.ndarray
+                and controls.dtype == np.float64 and controls.shape == (self.n, 4)):
+            return self._step_compiled(controls)
         config, spec = self.config, self.spec
         self.controls = np.where(self.alive[:, None], controls, 0.0)
         steer, throttle, brake, gear_cmd = self.controls.T
@@ -389,6 +394,86 @@ class RaceSimulation:
         stalled_now = self._apply_stall_rule()
         reward = self._reward(alive_before, crashed_now)
         return StepEvents(reward, crashed_now, finished_now, contact_now, stalled_now)
+
+    def _step_compiled(self, controls: np.ndarray) -> StepEvents:
+        """:meth:`step` of the single-track cars by the compiled kernels (the same floats): one
+        kernel starts the step, two and numpy's ``tanh`` make each sub-step's velocities from
+        one state read, one projects the cars and books their progress and reward."""
+        config, spec, n = self.config, self.spec, self.n
+        self.controls = masked = np.empty((n, 4))
+        steer_tan = np.empty(n)
+        top = kernels.step_controls_kernel(controls, self.alive, self.velocity, spec.max_steer, masked, steer_tan)
+        np.tan(steer_tan, out=steer_tan)  # numpy's tan, as steer_yaw_gain's
+        gear_in = None if config.gearbox == "automatic" else np.rint(masked[:, 3]).astype(np.int64)
+        gear_out = np.empty(n, np.int64)
+        alive_before = self.alive.copy()
+        crashed_now = np.zeros(n, bool)
+        contact_now = np.zeros(n, bool)
+        reach = (top + spec.grip * GRAVITY * self.dt) * self.dt
+        substeps = max(self.min_substeps, math.ceil(reach / MAX_SUBSTEP_TRAVEL))
+        dt = self.dt / substeps
+        scratch = np.empty(n)
+        new_state = np.empty((n, 3))
+        for _ in range(substeps):
+            substep_from_state(spec, self.states.read(), steer_tan, masked, gear_in, self.alive, dt, new_state,
+                               gear_out, scratch)
+            self.states.write_velocities(new_state)
+            for space in self.spaces:
+                space.step(dt)
+            if not any(log.contacts for log in self.contacts):
+                continue
+            touched = self._handle_contacts()
+            if touched.any():
+                contact_now |= touched
+                newly_dead = self._apply_crash_rule(touched) & self.alive
+                if newly_dead.any():
+                    crashed_now |= newly_dead
+                    self._retire(newly_dead)
+        self.gear = gear_out if gear_in is None else gear_in
+        self.crashed |= crashed_now
+        self.steps += 1
+        self.race_steps += 1
+        self.car_steps += 1
+        self._read_state()
+        finished_now, reward = self._advance_compiled(alive_before, crashed_now, contact_now)
+        stalled_now = self._apply_stall_rule()
+        if reward is None:
+            reward = self._reward(alive_before, crashed_now)
+        return StepEvents(reward, crashed_now, finished_now, contact_now, stalled_now)
+
+    def _advance_compiled(self, alive_before: np.ndarray, crashed_now: np.ndarray,
+                          contact_now: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """``_update_progress`` (and the progress reward, else None) by the compiled kernels."""
+        config, track, n = self.config, self.track, self.n
+        index = np.empty(n, np.intp)
+        fields = np.empty((4, n))
+        rim = np.empty(n, np.bool_)
+        delta = np.empty(n)
+        completed = np.empty(n, np.bool_)
+        reward = np.empty(n)
+        progress_reward = config.reward == "progress"
+        window = self.projection_window
+        s_old = self.s
+        laps = -1
+        if window >= 1 and 2 * window + 1 < len(track.edge_length):
+            laps = kernels.advance_kernel(
+                self.position, self.track_index, window, *kernels.edge_arrays(track), track.length,
+                0.5 * track.width, index, *fields, rim, s_old, alive_before, crashed_now, self.net_distance,
+                self.lap, self.car_steps, self.dt, self.lap_start_time, progress_reward, config.progress_scale,
+                config.crash_penalty, delta, completed, reward)
+            projection = TrackProjection(index, *fields)
+        if laps < 0:  # a winner on a window's rim (or a track too short for a window): the wrapper's full search
+            projection = kernels.project_near(track, self.position, self.track_index, window)
+            laps = kernels.progress_reward_kernel(
+                projection.s, s_old, alive_before, crashed_now, self.net_distance, self.lap, self.car_steps,
+                self.dt, track.length, self.lap_start_time, progress_reward, config.progress_scale,
+                config.crash_penalty, delta, completed, reward)
+        self.projection = projection
+        self.progress = delta
+        self.s = projection.s
+        self.track_index = projection.index
+        finished_now = self._complete_laps(completed, contact_now) if laps else np.zeros(n, bool)
+        return finished_now, reward if progress_reward else None
 
     def _apply_stall_rule(self) -> np.ndarray:
         """Retire the racing cars that gained less than ``stall_distance`` m along the
@@ -475,6 +560,11 @@ class RaceSimulation:
         self.progress = delta
         self.s = projection.s
         self.track_index = projection.index
+        return self._complete_laps(completed, contact)
+
+    def _complete_laps(self, completed: np.ndarray, contact: np.ndarray) -> np.ndarray:
+        """Book the laps ``completed`` (n,) this step (``contact``: the cars that touched
+        something in it); retire the cars that have finished and return them (n,)."""
         finished_now = np.zeros(self.n, bool)
         for index in np.flatnonzero(completed):
             time = self.car_steps[index] * self.dt  # s since the car's start

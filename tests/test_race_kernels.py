@@ -10,6 +10,7 @@ from robo_arena import race_v0
 from robo_arena.envs.race import kernels, sensors
 from robo_arena.envs.race.car_dynamics import CarSpec, steer_yaw_gain, substep_from_state, substep_velocities
 from robo_arena.envs.race.config import RaceConfig
+from robo_arena.envs.race.env import car_infos
 from robo_arena.envs.race.simulation import RaceSimulation
 from robo_arena.envs.race.track_sensing import track_sensing
 from robo_arena.envs.race.tracks import make_track
@@ -233,6 +234,27 @@ def test_opponents_kernel_equals_numpy_and_the_all_pairs_sensor():
 def test_race_rollout_hash_is_the_same_compiled_or_not():
     fast, reference = _both(lambda: rollout_digest(7, steps=600))
     assert fast == reference
+
+
+@pytest.mark.parametrize("stall_distance", [None, 5.0])
+def test_info_dicts_are_the_same_compiled_or_not(stall_distance):
+    """Keys, values and their types, with tied distances (positions shared) across races."""
+    rng = np.random.default_rng(14)
+    sim = RaceSimulation(RaceConfig(n_cars=5, stall_distance=stall_distance), n_races=30)
+    sim.reset(np.random.default_rng(14))
+    sim.net_distance = np.round(rng.normal(0.0, 30.0, sim.n) / 10) * 10  # ties
+    sim.lap = rng.integers(0, 3, sim.n)
+    sim.clean_laps = rng.integers(0, 3, sim.n)
+    sim.damage = rng.uniform(0, 100, sim.n)
+    sim.crashed, sim.finished, sim.stalled = (rng.random((3, sim.n)) < 0.2)
+    sim.lap_times = [list(rng.uniform(20, 30, lap)) for lap in sim.lap]
+    for rows in (list(range(sim.n)), rng.choice(sim.n, 40).tolist(), [], [0, -1, -7]):
+        fast, reference = _both(lambda: car_infos(sim, rows))
+        assert repr(fast) == repr(reference)
+        assert [list(info) for info in fast] == [list(info) for info in reference]  # key order too
+        assert all(info["race_position"] == position for info, position in zip(fast, sim.race_positions(rows)))
+    with pytest.raises(IndexError), compiled.use_compiled(True):
+        car_infos(sim, [sim.n])
 
 
 def _driving_rollout(config, seed=5, steps=300):

@@ -138,11 +138,28 @@ def real_array(value: Any, what: str) -> np.ndarray:
     return array.astype(np.float64, copy=False)
 
 
+_BOX_BOUNDS: dict[int, tuple[spaces.Box, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _box_bounds(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+    """A Box's ``low`` and ``high`` as float64 arrays (the same values: a float32 bound widens
+    exactly), so that a clip of float64 actions needs no cast; kept per space and bound arrays
+    (a Box's bounds are fixed when it is built: gymnasium derives its other fields from them)."""
+    entry = _BOX_BOUNDS.get(id(space))
+    if entry is None or entry[0] is not space or entry[1] is not space.low or entry[2] is not space.high:
+        if len(_BOX_BOUNDS) >= 256:
+            _BOX_BOUNDS.clear()
+        entry = _BOX_BOUNDS[id(space)] = (space, space.low, space.high, space.low.astype(np.float64),
+                                          space.high.astype(np.float64))
+    return entry[3], entry[4]
+
+
 def clip_to_space(batch: np.ndarray, space: spaces.Space) -> np.ndarray:
     """Finite float64 actions (any leading shape) into ``space``: clipped to a Box; rounded to the
     nearest integer (``np.rint``, halves to even) and clipped for MultiDiscrete and Discrete."""
     if isinstance(space, spaces.Box):
-        return np.minimum(np.maximum(batch, space.low), space.high)
+        low, high = _box_bounds(space)
+        return np.minimum(np.maximum(batch, low), high)
     if isinstance(space, spaces.MultiDiscrete):
         return np.minimum(np.maximum(np.rint(batch), 0), space.nvec - 1)
     if isinstance(space, spaces.Discrete):
@@ -253,17 +270,37 @@ def check_action_batch(
     """Like :func:`check_actions` for agents that share one space; returns a
     (len(live_agents), *space.shape) float64 array in ``live_agents`` order.
 
-    The common case (every action well-formed) costs a few numpy calls in all; any problem
-    falls back to the per-agent checks so the error names the agent.
+    The common case (every action a well-formed numpy array) costs a few numpy calls in all;
+    any problem falls back to the per-agent checks so the error names the agent (an array of
+    bools, complex numbers or strings among real ones included).
     """
     if len(actions) != len(live_agents) or any(agent not in actions for agent in live_agents):
         check_actions(actions, live_agents, all_agents, {agent: space for agent in all_agents})
+    values = [actions[agent] for agent in live_agents]
+    if _real_rows(values, space.shape):  # the common case: one concatenation
+        batch = np.concatenate(values).reshape(len(values), space.shape[0]).astype(np.float64, copy=False)
+        if np.isfinite(batch).all():
+            return clip_to_space(batch, space)
+    elif any(isinstance(value, np.ndarray) and value.dtype.kind not in REAL_KINDS for value in values):
+        # refused by name (stacked with real rows, numpy would turn it into numbers)
+        check_actions(actions, live_agents, all_agents, {agent: space for agent in all_agents})
     try:
-        return check_action_rows([actions[agent] for agent in live_agents], space, str)
+        return check_action_rows(values, space, str)
     except UserError:  # the per-agent checks name the agent
         clipped = check_actions(actions, live_agents, all_agents, {agent: space for agent in all_agents})
         expected = (len(live_agents), *space.shape)
         return np.array([clipped[agent] for agent in live_agents], dtype=np.float64).reshape(expected)
+
+
+def _real_rows(values: list, shape: tuple) -> bool:
+    """Whether ``values`` are numpy arrays of real numbers (ints or floats), each of the 1-D
+    space shape ``shape``: then their concatenation is ``np.asarray(values)``, row after row."""
+    if len(shape) != 1 or not values:
+        return False
+    for value in values:
+        if type(value) is not np.ndarray or value.shape != shape or value.dtype.kind not in REAL_KINDS:
+            return False
+    return True
 
 
 def _clip_action(agent: str, action: Any, space: spaces.Space) -> np.ndarray:

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from robo_arena.envs.race import sensors
+from robo_arena.envs.race import kernels, sensors
 from robo_arena.envs.race.actions import threshold_indices, threshold_space
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.rendering import RaceRenderer
 from robo_arena.envs.race.simulation import RaceSimulation
+from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import SimulationEnv
 from robo_arena.sim.time_limit import check_not_both
 from robo_arena.sim.validation import check_action_batch, check_reset_options, config_from_kwargs
@@ -164,6 +165,7 @@ class RaceEnv(SimulationEnv):
         self.metadata = dict(self.metadata, render_fps=config.control_hz)
         self.possible_agents = [f"car_{i}" for i in range(config.n_cars)]
         self.agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
+        self._all_rows = list(range(config.n_cars))
         self.sim = RaceSimulation(config)
         low, high = sensors.observation_bounds(config.sensors, config.laser_range)
         self._observation_space = spaces.Box(low, high, dtype=np.float32)
@@ -199,26 +201,37 @@ class RaceEnv(SimulationEnv):
         stepping = self.agents
         batch = check_action_batch(actions, stepping, self.possible_agents, self._action_space)
         sim = self.sim
-        rows = [self.agent_index[agent] for agent in stepping]
+        everyone = len(stepping) == sim.n  # every car still racing: rows are 0 .. n-1, in agent order
+        rows = self._all_rows if everyone else [self.agent_index[agent] for agent in stepping]
         controls = np.zeros((sim.n, 4))
         if self.config.action_type != "continuous":
             controls[rows] = self._controls(batch)
-        elif len(rows) == sim.n:  # every car still racing: rows are 0 .. n-1
+        elif everyone:
             controls[:, : batch.shape[1]] = batch
         else:
             controls[rows, : batch.shape[1]] = batch
         events = sim.step(controls)
         observations = sim.observe()
         truncate_all = sim.steps >= self.config.max_cycles
-        reward = events.reward.tolist()
         ended = (sim.crashed | sim.finished).tolist()
         stalled = sim.stalled.tolist()
-        obs = {agent: observations[i] for agent, i in zip(stepping, rows)}
-        rewards = {agent: reward[i] for agent, i in zip(stepping, rows)}
-        terminations = {agent: ended[i] for agent, i in zip(stepping, rows)}
-        truncations = {agent: (truncate_all or stalled[i]) and not ended[i] for agent, i in zip(stepping, rows)}
-        infos = self._infos(stepping)
-        self.agents = [agent for agent, i in zip(stepping, rows) if not (ended[i] or stalled[i] or truncate_all)]
+        if everyone:
+            obs = dict(zip(stepping, observations))
+            rewards = dict(zip(stepping, events.reward.tolist()))
+            terminations = dict(zip(stepping, ended))
+        else:
+            reward = events.reward.tolist()
+            obs = {agent: observations[i] for agent, i in zip(stepping, rows)}
+            rewards = {agent: reward[i] for agent, i in zip(stepping, rows)}
+            terminations = {agent: ended[i] for agent, i in zip(stepping, rows)}
+        leaving = truncate_all or True in ended or True in stalled
+        if leaving:
+            truncations = {agent: (truncate_all or stalled[i]) and not ended[i] for agent, i in zip(stepping, rows)}
+            self.agents = [agent for agent, i in zip(stepping, rows) if not (ended[i] or stalled[i] or truncate_all)]
+        else:  # nobody ended, stalled or ran out of time
+            truncations = dict.fromkeys(stepping, False)
+            self.agents = list(stepping)
+        infos = self._infos(stepping, rows)
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
@@ -226,9 +239,10 @@ class RaceEnv(SimulationEnv):
     def _controls(self, batch: np.ndarray) -> np.ndarray:
         return action_controls(self.config.action_type, batch)
 
-    def _infos(self, agents: list[str]) -> dict:
-        rows = car_infos(self.sim, [self.agent_index[agent] for agent in agents])
-        return dict(zip(agents, rows))
+    def _infos(self, agents: list[str], rows: list[int] | None = None) -> dict:
+        if rows is None:
+            rows = [self.agent_index[agent] for agent in agents]
+        return dict(zip(agents, car_infos(self.sim, rows)))
 
     def _make_renderer(self) -> RaceRenderer:
         return RaceRenderer(self.sim.track, self.render_mode, fps=self.config.control_hz)
@@ -263,6 +277,10 @@ def action_controls(action_type: str, batch: np.ndarray) -> np.ndarray:
 def car_infos(sim: RaceSimulation, rows: list[int]) -> list[dict]:
     """The info dicts (see :class:`RaceEnv`'s docstring) of the cars in ``rows``."""
     index = np.asarray(rows, dtype=np.intp)
+    if compiled.enabled():
+        infos = _compiled_car_infos(sim, rows, index)
+        if infos is not None:
+            return infos
     columns = zip(
         rows,
         sim.lap[index].tolist(),
@@ -290,4 +308,33 @@ def car_infos(sim: RaceSimulation, rows: list[int]) -> list[dict]:
         })
         if stall_rule:
             infos[-1]["stalled"] = bool(sim.stalled[i])
+    return infos
+
+
+def _compiled_car_infos(sim: RaceSimulation, rows: list[int], index: np.ndarray) -> list[dict] | None:
+    """:func:`car_infos` with the numbers gathered by one compiled call (the same values and
+    types); None unless every row is a car index in [0, n) (numpy's indexing handles the rest)."""
+    m = len(rows)
+    ints, floats, flags = np.empty((m, 3), np.int64), np.empty((m, 3)), np.empty((m, 2), np.bool_)
+    if not kernels.info_columns_kernel(index, sim.lap, sim.clean_laps, sim.net_distance, sim.start_distance,
+                                       sim.damage, sim.crashed, sim.finished, sim.cars_per_race, ints, floats, flags):
+        return None
+    lap_times = sim.lap_times
+    infos = []
+    for i, (lap, clean, position), (distance, race_distance, damage), (crashed, finished) in zip(
+            rows, ints.tolist(), floats.tolist(), flags.tolist()):
+        infos.append({
+            "lap": lap,
+            "lap_times": list(lap_times[i]),
+            "clean_laps": clean,
+            "distance": distance,
+            "race_distance": race_distance,
+            "damage": damage,
+            "crashed": crashed,
+            "finished": finished,
+            "race_position": position,
+        })
+    if sim.config.stall_distance is not None:
+        for info, stalled in zip(infos, sim.stalled[index].tolist()):
+            info["stalled"] = stalled
     return infos

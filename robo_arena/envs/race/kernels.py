@@ -286,6 +286,37 @@ def advance_kernel(position, hint, window, ax, ay, dnx, dny, ddx, ddy, start, le
                                   reward)
 
 
+@njit
+def info_columns_kernel(rows, lap, clean_laps, net_distance, start_distance, damage, crashed, finished,
+                        cars_per_race, ints, floats, flags):
+    """The numbers of the info dicts of the cars ``rows``: ``ints`` (m, 3) lap, clean laps and
+    race position (1 + the cars of its race with a larger ``net_distance``, as
+    ``RaceSimulation.race_positions``), ``floats`` (m, 3) distance (``net_distance -
+    start_distance``), race distance and damage, ``flags`` (m, 2) crashed and finished.
+    Returns False (and fills nothing) unless every row is a car index in [0, n)."""
+    n = lap.shape[0]
+    for row in range(rows.shape[0]):
+        if rows[row] < 0 or rows[row] >= n:
+            return False
+    for row in range(rows.shape[0]):
+        i = rows[row]
+        first = (i // cars_per_race) * cars_per_race
+        mine = -net_distance[i]
+        position = 1
+        for j in range(first, first + cars_per_race):
+            if -net_distance[j] < mine:
+                position += 1
+        ints[row, 0] = lap[i]
+        ints[row, 1] = clean_laps[i]
+        ints[row, 2] = position
+        floats[row, 0] = net_distance[i] - start_distance[i]
+        floats[row, 1] = net_distance[i]
+        floats[row, 2] = damage[i]
+        flags[row, 0] = crashed[i]
+        flags[row, 1] = finished[i]
+    return True
+
+
 @lru_cache(maxsize=32)
 def edge_arrays(track: Track) -> tuple:
     """A track's centreline edges as the float arrays :func:`project_near_kernel` reads."""
@@ -325,18 +356,24 @@ def opponent_distances(positions: np.ndarray, headings: np.ndarray, present: np.
 
 
 @njit
-def torcs_observation_kernel(ox, oy, heading, vx, vy, station, track_heading, track_pos, gear, present, race_first,
-                             race_stop, rows, sin_a, neg_cos_a, ends, table, counts, bin_scale, n_bins, ray_range,
-                             eps_t, ranges, opponents, out):
+def torcs_observation_kernel(ox, oy, heading, vx, vy, edge, station_of_edge, track_heading, track_pos, gear, present,
+                             race_first, race_stop, rows, sin_a, neg_cos_a, ends, table, counts, bin_scale, n_bins,
+                             ray_range, eps_t, out):
     """The noise-free torcs observation of the cars ``rows`` into ``out`` (len(rows), 60)
-    float32: the rays (:func:`fan_distances_kernel`, into ``ranges``), the opponents
-    (:func:`opponent_distances_kernel`, into ``opponents``, pre-filled with inf) and the
-    assembly of :func:`robo_arena.envs.race.sensors.torcs_observation`, with the same floats."""
-    fan_distances_kernel(ox[rows], oy[rows], heading[rows], station[rows], sin_a, neg_cos_a, ends, table, counts,
+    float32: the rays (:func:`fan_distances_kernel`, from the stations of the cars' centreline
+    edges ``edge``), the opponents (:func:`opponent_distances_kernel`) and the assembly of
+    :func:`robo_arena.envs.race.sensors.torcs_observation`, with the same floats."""
+    m = rows.shape[0]
+    ranges = np.empty((m, sin_a.shape[0]))
+    opponents = np.full((m, OPPONENT_SECTORS), np.inf)
+    station = np.empty(m, station_of_edge.dtype)
+    for row in range(m):
+        station[row] = station_of_edge[edge[rows[row]]]
+    fan_distances_kernel(ox[rows], oy[rows], heading[rows], station, sin_a, neg_cos_a, ends, table, counts,
                          bin_scale, n_bins, ray_range, eps_t, ranges)
     opponent_distances_kernel(ox, oy, heading, present, race_first, race_stop, rows, opponents)
     two_pi = 2.0 * np.pi
-    for row in range(rows.shape[0]):
+    for row in range(m):
         i = rows[row]
         h = heading[i]
         forward, lateral = complex_product(vx[i], vy[i], math.cos(-h), math.sin(-h))  # velocity * exp(-i h)
@@ -352,24 +389,44 @@ def torcs_observation_kernel(ox, oy, heading, vx, vy, station, track_heading, tr
             out[row, 24 + sector] = min(opponents[row, sector], TORCS_RANGE) / TORCS_RANGE
 
 
+class TorcsTables:
+    """What :func:`torcs_observation_kernel` reads of a track's sensing, for races of
+    ``race_sizes`` cars: built once per (sensing, race sizes), see :func:`torcs_tables`."""
+
+    def __init__(self, sensing, race_sizes: tuple):
+        self.sensing = sensing
+        self.race_sizes = race_sizes
+        self.station_of_edge, culler = sensing.tables(sensors.TORCS_RANGE)
+        self.usable = culler.counts_positive  # else an empty (station, heading bin): the numpy path
+        self.race_first, self.race_stop = sensors.race_bounds(race_sizes)
+        self.all_rows = np.arange(sum(race_sizes))
+        self.sin_a, self.neg_cos_a, self.ends = culler.kernel_rays(sensors.TRACK_RAY_ANGLES)
+        self.table, self.counts, self.bin_scale, self.n_bins = (culler.table, culler.counts, culler.bin_scale,
+                                                                 culler.n_heading_bins)
+
+
+def torcs_tables(sensing, race_sizes, last: TorcsTables | None = None) -> TorcsTables:
+    """``last`` if it was built for this ``sensing`` and ``race_sizes``, else new tables."""
+    race_sizes = tuple(race_sizes)
+    if last is not None and last.sensing is sensing and last.race_sizes == race_sizes:
+        return last
+    return TorcsTables(sensing, race_sizes)
+
+
 def torcs_observation(sensing, position, heading, velocity, edge, track_heading, track_pos, gear, present, race_sizes,
-                      rows=None):
+                      rows=None, tables: TorcsTables | None = None):
     """(len(rows), 60) float32 noise-free torcs observations by :func:`torcs_observation_kernel`
     (every car without ``rows``), or None where the rays' culling table has an empty (station,
-    heading bin) (the numpy path handles those)."""
-    station_of_edge, culler = sensing.tables(sensors.TORCS_RANGE)
-    if not culler.counts_positive:
+    heading bin) (the numpy path handles those). ``tables``: :func:`torcs_tables` of ``sensing``
+    and ``race_sizes``, if the caller keeps them."""
+    if tables is None:
+        tables = torcs_tables(sensing, race_sizes)
+    if not tables.usable:
         return None
-    first, stop = sensors.race_bounds(tuple(race_sizes))
-    n = len(position)
-    rows = np.arange(n) if rows is None else np.asarray(rows, dtype=np.intp)
-    sin_a, neg_cos_a, ends = culler.kernel_rays(sensors.TRACK_RAY_ANGLES)
-    m = len(rows)
-    ranges = np.empty((m, len(sin_a)))
-    opponents = np.full((m, OPPONENT_SECTORS), np.inf)
-    out = np.empty((m, 60), np.float32)
-    torcs_observation_kernel(position[:, 0], position[:, 1], heading, velocity[:, 0], velocity[:, 1],
-                             station_of_edge[edge], track_heading, track_pos, gear, present, first, stop, rows,
-                             sin_a, neg_cos_a, ends, culler.table, culler.counts, culler.bin_scale,
-                             culler.n_heading_bins, sensors.TORCS_RANGE, EPS_T, ranges, opponents, out)
+    rows = tables.all_rows if rows is None else np.asarray(rows, dtype=np.intp)
+    out = np.empty((len(rows), 60), np.float32)
+    torcs_observation_kernel(position[:, 0], position[:, 1], heading, velocity[:, 0], velocity[:, 1], edge,
+                             tables.station_of_edge, track_heading, track_pos, gear, present, tables.race_first,
+                             tables.race_stop, rows, tables.sin_a, tables.neg_cos_a, tables.ends, tables.table,
+                             tables.counts, tables.bin_scale, tables.n_bins, sensors.TORCS_RANGE, EPS_T, out)
     return out

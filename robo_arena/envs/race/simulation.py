@@ -110,6 +110,8 @@ class RaceSimulation:
             self.n, config.turn_step_deg, config.speed_step, config.max_speed)
         self.laser_range = None if config.sensors not in sensors.LASER_PRESETS else sensors.preset_laser_range(
             config.sensors, config.laser_range)
+        self._race_sizes = (config.n_cars,) * n_races
+        self._torcs_tables: kernels.TorcsTables | None = None  # the compiled torcs sensor's, of the last track
 
     # ------------------------------------------------------------------ reset
     def reset(self, rng: np.random.Generator) -> None:
@@ -618,6 +620,16 @@ class RaceSimulation:
         of the cars ``rows`` only ((len(rows), obs_size); the sensors are then computed for
         those cars alone, which is what a batch of races with many parked cars saves; with
         sensor noise the draws then differ from a full call's)."""
+        config = self.config
+        if config.sensors == "torcs" and config.sensor_noise == 0 and compiled.enabled():
+            # observe_races's compiled call, with the sensor's tables kept from one call to the next
+            self._torcs_tables = tables = kernels.torcs_tables(self.sensing, self._race_sizes, self._torcs_tables)
+            projection = self.projection
+            observations = kernels.torcs_observation(self.sensing, self.position, self.heading, self.velocity,
+                                                     projection.index, projection.heading, projection.track_pos,
+                                                     self.gear, self.alive, self._race_sizes, rows, tables)
+            if observations is not None:
+                return observations
         return observe_races([self], rows)
 
     def race_positions(self, rows: np.ndarray | None = None) -> np.ndarray:

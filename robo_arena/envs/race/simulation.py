@@ -36,6 +36,7 @@ from robo_arena.envs.race import kernels, sensors
 from robo_arena.envs.race.car_dynamics import (
     GRAVITY, CarSpec, steer_yaw_gain, substep_from_state, substep_velocities,
 )
+from robo_arena.envs.race.car_states import car_states
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.kinematic import KinematicCars, kinematic_turn_and_accel
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
@@ -43,7 +44,7 @@ from robo_arena.envs.race.tracks import Track, TrackProjection, make_track
 from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import record_simulation_call
 from robo_arena.sim.validation import check_int
-from robo_arena.sim.world import ROBOT, WALL, BodyStates, ContactLog, add_static_segments, make_space
+from robo_arena.sim.world import ROBOT, WALL, ContactLog, add_static_segments, make_space
 
 WALL_RADIUS = 0.1  # m, half thickness of the wall segments
 CAR_RADIUS = 0.05  # m, rounding of the car body's corners
@@ -296,7 +297,7 @@ class RaceSimulation:
             cars_per_space.append(len(self.bodies) - sum(cars_per_space))
         self.body_index = {body: i for i, body in enumerate(self.bodies)}
         self.contacts = [ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)]) for space in self.spaces]
-        self.states = BodyStates(self.spaces, cars_per_space)  # rows in car order, space after space
+        self.states = car_states(self.spaces, cars_per_space)  # rows in car order, space after space
 
     def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None,
                     cars: np.ndarray | None = None) -> None:

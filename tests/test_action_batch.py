@@ -64,3 +64,8 @@ def test_a_space_with_other_bounds_is_clipped_to_its_own():
     assert check_action_batch(values, ["car_0"], AGENTS, wide).tolist() == [[-3.0, 3.0, 0.5]]
     assert check_action_batch(values, ["car_0"], AGENTS, BOX).tolist() == [[-1.0, 1.0, 0.5]]
     assert check_action_batch(values, ["car_0"], AGENTS, wide).tolist() == [[-3.0, 3.0, 0.5]]
+
+
+def test_huge_finite_actions_whose_sum_overflows_are_clipped_not_refused():
+    actions = {"car_0": np.array([1e308, 1e308, 1e308]), "car_1": np.array([-1e308, 0.5, 1e308])}
+    assert check_action_batch(actions, AGENTS[:2], AGENTS, BOX).tolist() == [[1.0, 1.0, 1.0], [-1.0, 0.5, 1.0]]

@@ -101,7 +101,8 @@ def test_step_start_kernel_equals_numpy():
             top = kernels.step_controls_kernel(controls, alive, velocity, spec.max_steer, masked, steer_tan)
             reference = np.where(alive[:, None], controls, 0.0)
             np.testing.assert_array_equal(masked, reference)
-            np.testing.assert_array_equal(np.tan(steer_tan) * (1.0 / spec.wheelbase), steer_yaw_gain(spec, reference[:, 0]))
+            yaw_gain = np.tan(steer_tan) * (1.0 / spec.wheelbase)
+            np.testing.assert_array_equal(yaw_gain, steer_yaw_gain(spec, reference[:, 0]))
             speed = np.hypot(velocity[:, 0], velocity[:, 1])
             assert top == float(speed.max(where=alive, initial=0.0))
     velocity[0] = np.nan  # numpy's max propagates NaN, and so does the kernel
@@ -272,8 +273,8 @@ def _driving_rollout(config, seed=5, steps=300):
         if hasattr(space, "nvec"):
             actions = {agent: rng.integers(0, space.nvec) for agent in env.agents}
         else:
-            actions = {agent: np.array([rng.uniform(-1, 1), rng.uniform(0.5, 1), rng.uniform(0, 0.1), rng.uniform(-1, 6)]
-                                       [: space.shape[0]]) for agent in env.agents}
+            actions = {agent: np.array([rng.uniform(-1, 1), rng.uniform(0.5, 1), rng.uniform(0, 0.1),
+                                        rng.uniform(-1, 6)][: space.shape[0]]) for agent in env.agents}
         step = env.step(actions)
         hash_step(digest, *step)
         digest.update(env.state().tobytes())

@@ -274,12 +274,16 @@ def check_action_batch(
     any problem falls back to the per-agent checks so the error names the agent (an array of
     bools, complex numbers or strings among real ones included).
     """
-    if len(actions) != len(live_agents) or any(agent not in actions for agent in live_agents):
+    try:  # as many actions as live agents, and one for each: the same keys
+        values = [actions[agent] for agent in live_agents] if len(actions) == len(live_agents) else None
+    except KeyError:
+        values = None
+    if values is None:
         check_actions(actions, live_agents, all_agents, {agent: space for agent in all_agents})
-    values = [actions[agent] for agent in live_agents]
+        values = [actions[agent] for agent in live_agents]
     if _real_rows(values, space.shape):  # the common case: one concatenation
         batch = np.concatenate(values).reshape(len(values), space.shape[0]).astype(np.float64, copy=False)
-        if np.isfinite(batch).all():
+        if np.logical_and.reduce(np.isfinite(batch), axis=None):  # ndarray.all, without its Python wrapper
             return clip_to_space(batch, space)
     elif any(isinstance(value, np.ndarray) and value.dtype.kind not in REAL_KINDS for value in values):
         # refused by name (stacked with real rows, numpy would turn it into numbers)

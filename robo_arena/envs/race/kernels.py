@@ -356,27 +356,33 @@ def opponent_distances(positions: np.ndarray, headings: np.ndarray, present: np.
 
 
 @njit
-def torcs_observation_kernel(ox, oy, heading, vx, vy, edge, station_of_edge, track_heading, track_pos, gear, present,
-                             race_first, race_stop, rows, sin_a, neg_cos_a, ends, table, counts, bin_scale, n_bins,
-                             ray_range, eps_t, out):
+def torcs_observation_kernel(position, heading, velocity, edge, station_of_edge, track_heading, track_pos, gear,
+                             present, race_first, race_stop, rows, sin_a, neg_cos_a, ends, table, counts, bin_scale,
+                             n_bins, ray_range, eps_t, out):
     """The noise-free torcs observation of the cars ``rows`` into ``out`` (len(rows), 60)
-    float32: the rays (:func:`fan_distances_kernel`, from the stations of the cars' centreline
-    edges ``edge``), the opponents (:func:`opponent_distances_kernel`) and the assembly of
+    float32, from their ``position`` and ``velocity`` (n, 2): the rays
+    (:func:`fan_distances_kernel`, from the stations of the cars' centreline edges ``edge``),
+    the opponents (:func:`opponent_distances_kernel`) and the assembly of
     :func:`robo_arena.envs.race.sensors.torcs_observation`, with the same floats."""
     m = rows.shape[0]
     ranges = np.empty((m, sin_a.shape[0]))
     opponents = np.full((m, OPPONENT_SECTORS), np.inf)
     station = np.empty(m, station_of_edge.dtype)
+    fan_x, fan_y, fan_heading = np.empty(m), np.empty(m), np.empty(m)
     for row in range(m):
-        station[row] = station_of_edge[edge[rows[row]]]
-    fan_distances_kernel(ox[rows], oy[rows], heading[rows], station, sin_a, neg_cos_a, ends, table, counts,
-                         bin_scale, n_bins, ray_range, eps_t, ranges)
-    opponent_distances_kernel(ox, oy, heading, present, race_first, race_stop, rows, opponents)
+        i = rows[row]
+        station[row] = station_of_edge[edge[i]]
+        fan_x[row] = position[i, 0]
+        fan_y[row] = position[i, 1]
+        fan_heading[row] = heading[i]
+    fan_distances_kernel(fan_x, fan_y, fan_heading, station, sin_a, neg_cos_a, ends, table, counts, bin_scale, n_bins,
+                         ray_range, eps_t, ranges)
+    opponent_distances_kernel(position[:, 0], position[:, 1], heading, present, race_first, race_stop, rows, opponents)
     two_pi = 2.0 * np.pi
     for row in range(m):
         i = rows[row]
         h = heading[i]
-        forward, lateral = complex_product(vx[i], vy[i], math.cos(-h), math.sin(-h))  # velocity * exp(-i h)
+        forward, lateral = complex_product(velocity[i, 0], velocity[i, 1], math.cos(-h), math.sin(-h))  # v exp(-i h)
         angle = (track_heading[i] - h + np.pi) % two_pi - np.pi
         out[row, 0] = angle / np.pi
         out[row, 1] = min(max(track_pos[i], -1.0), 1.0)
@@ -425,8 +431,8 @@ def torcs_observation(sensing, position, heading, velocity, edge, track_heading,
         return None
     rows = tables.all_rows if rows is None else np.asarray(rows, dtype=np.intp)
     out = np.empty((len(rows), 60), np.float32)
-    torcs_observation_kernel(position[:, 0], position[:, 1], heading, velocity[:, 0], velocity[:, 1], edge,
-                             tables.station_of_edge, track_heading, track_pos, gear, present, tables.race_first,
-                             tables.race_stop, rows, tables.sin_a, tables.neg_cos_a, tables.ends, tables.table,
-                             tables.counts, tables.bin_scale, tables.n_bins, sensors.TORCS_RANGE, EPS_T, out)
+    torcs_observation_kernel(position, heading, velocity, edge, tables.station_of_edge, track_heading, track_pos, gear,
+                             present, tables.race_first, tables.race_stop, rows, tables.sin_a, tables.neg_cos_a,
+                             tables.ends, tables.table, tables.counts, tables.bin_scale, tables.n_bins,
+                             sensors.TORCS_RANGE, EPS_T, out)
     return out

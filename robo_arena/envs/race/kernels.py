@@ -267,23 +267,27 @@ def progress_reward_kernel(s_new, s_old, alive_before, crashed, net_distance, la
 
 
 @njit
-def advance_kernel(position, hint, window, ax, ay, dnx, dny, ddx, ddy, start, length, vertex_heading, heading_step,
-                   track_length, half_width, index, s, lateral, heading, track_pos, rim, s_old, alive_before, crashed,
-                   net_distance, lap, car_steps, dt, lap_start_time, progress_reward, progress_scale, crash_penalty,
-                   delta, completed, reward):
+def advance_kernel(position, hint, window, edges, constants, index, fields, flags, s_old, alive_before, crashed,
+                   net_distance, lap, car_steps, lap_start_time, progress_reward):
     """The end of a control step: :func:`project_near_kernel` of the cars' ``position`` (n, 2),
-    then :func:`progress_reward_kernel` from the new arc lengths ``s``. Returns the laps
-    completed, or -1 (and no progress) where a winner lies on a window's rim: the caller then
-    searches those points in full and runs :func:`progress_reward_kernel` itself."""
-    project_near_kernel(position[:, 0], position[:, 1], hint, window, ax, ay, dnx, dny, ddx, ddy, start, length,
-                        vertex_heading, heading_step, track_length, half_width, index, s, lateral, heading, track_pos,
-                        rim)
+    then :func:`progress_reward_kernel` from the new arc lengths. ``edges``: the track's
+    :func:`edge_table`; ``constants``: track length, half width, control step (s), progress
+    scale, crash penalty. Writes the projection's ``index`` and, in ``fields`` (6, n), its ``s,
+    lateral, heading, track_pos``, then the progress and the reward; in ``flags`` (2, n) the
+    window-rim marks and the laps completed. Returns the laps completed, or -1 (and no
+    progress) where a winner lies on a window's rim: the caller then searches those points in
+    full and runs :func:`progress_reward_kernel` itself."""
+    track_length = constants[0]
+    rim = flags[0]
+    project_near_kernel(position[:, 0], position[:, 1], hint, window, edges[0], edges[1], edges[2], edges[3], edges[4],
+                        edges[5], edges[6], edges[7], edges[8], edges[9], track_length, constants[1], index, fields[0],
+                        fields[1], fields[2], fields[3], rim)
     for i in range(rim.shape[0]):
         if rim[i]:
             return -1
-    return progress_reward_kernel(s, s_old, alive_before, crashed, net_distance, lap, car_steps, dt, track_length,
-                                  lap_start_time, progress_reward, progress_scale, crash_penalty, delta, completed,
-                                  reward)
+    return progress_reward_kernel(fields[0], s_old, alive_before, crashed, net_distance, lap, car_steps, constants[2],
+                                  track_length, lap_start_time, progress_reward, constants[3], constants[4], fields[4],
+                                  flags[1], fields[5])
 
 
 @njit
@@ -325,6 +329,12 @@ def edge_arrays(track: Track) -> tuple:
     return (np.ascontiguousarray(a.real), np.ascontiguousarray(a.imag), np.ascontiguousarray(dn.real),
             np.ascontiguousarray(dn.imag), np.ascontiguousarray(d.real), np.ascontiguousarray(d.imag),
             *(np.ascontiguousarray(row) for row in along))
+
+
+@lru_cache(maxsize=32)
+def edge_table(track: Track) -> np.ndarray:
+    """:func:`edge_arrays` of a track as the rows of one (10, edges) array (one kernel argument)."""
+    return np.stack(edge_arrays(track))
 
 
 def project_near(track: Track, points: np.ndarray, hint: np.ndarray, window: int) -> TrackProjection:

@@ -113,6 +113,7 @@ class RaceSimulation:
             config.sensors, config.laser_range)
         self._race_sizes = (config.n_cars,) * n_races
         self._torcs_tables: kernels.TorcsTables | None = None  # the compiled torcs sensor's, of the last track
+        self._advance_constants: tuple = (None, None)  # (track, the end-of-step kernel's constants on it)
 
     # ------------------------------------------------------------------ reset
     def reset(self, rng: np.random.Generator) -> None:
@@ -449,22 +450,22 @@ class RaceSimulation:
         """``_update_progress`` (and the progress reward, else None) by the compiled kernels."""
         config, track, n = self.config, self.track, self.n
         index = np.empty(n, np.intp)
-        fields = np.empty((4, n))
-        rim = np.empty(n, np.bool_)
-        delta = np.empty(n)
-        completed = np.empty(n, np.bool_)
-        reward = np.empty(n)
+        fields = np.empty((6, n))  # s, lateral, heading, track_pos of the projection; progress; reward
+        flags = np.empty((2, n), np.bool_)  # on a window's rim; lap completed
+        delta, reward, completed = fields[4], fields[5], flags[1]
         progress_reward = config.reward == "progress"
         window = self.projection_window
         s_old = self.s
         laps = -1
         if window >= 1 and 2 * window + 1 < len(track.edge_length):
-            laps = kernels.advance_kernel(
-                self.position, self.track_index, window, *kernels.edge_arrays(track), track.length,
-                0.5 * track.width, index, *fields, rim, s_old, alive_before, crashed_now, self.net_distance,
-                self.lap, self.car_steps, self.dt, self.lap_start_time, progress_reward, config.progress_scale,
-                config.crash_penalty, delta, completed, reward)
-            projection = TrackProjection(index, *fields)
+            if self._advance_constants[0] is not track:
+                self._advance_constants = (track, np.array([track.length, 0.5 * track.width, self.dt,
+                                                            config.progress_scale, config.crash_penalty]))
+            laps = kernels.advance_kernel(self.position, self.track_index, window, kernels.edge_table(track),
+                                          self._advance_constants[1], index, fields, flags, s_old, alive_before, crashed_now,
+                                          self.net_distance, self.lap, self.car_steps, self.lap_start_time,
+                                          progress_reward)
+            projection = TrackProjection(index, *fields[:4])
         if laps < 0:  # a winner on a window's rim (or a track too short for a window): the wrapper's full search
             projection = kernels.project_near(track, self.position, self.track_index, window)
             laps = kernels.progress_reward_kernel(

@@ -53,10 +53,10 @@ def test_impulse_damage_is_the_summed_contact_impulse(monkeypatch):
     seen = []
     original = simulation.RaceSimulation._handle_contacts
 
-    def spy(self):
+    def spy(self, *args):
         for log in self.contacts:
             seen.extend(contact.impulse for contact in log.contacts)
-        return original(self)
+        return original(self, *args)
 
     monkeypatch.setattr(simulation.RaceSimulation, "_handle_contacts", spy)
     (info,) = _race("impulse", flat_out=True)

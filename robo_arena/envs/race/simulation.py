@@ -381,7 +381,7 @@ class RaceSimulation:
                 space.step(dt)
             if not any(log.contacts for log in self.contacts):
                 continue
-            touched = self._handle_contacts()
+            touched = self._handle_contacts(new_state)
             if touched.any():
                 contact_now |= touched
                 newly_dead = self._apply_crash_rule(touched) & self.alive
@@ -426,7 +426,7 @@ class RaceSimulation:
                 space.step(dt)
             if not any(log.contacts for log in self.contacts):
                 continue
-            touched = self._handle_contacts()
+            touched = self._handle_contacts(new_state)
             if touched.any():
                 contact_now |= touched
                 newly_dead = self._apply_crash_rule(touched) & self.alive
@@ -507,8 +507,10 @@ class RaceSimulation:
             self.bodies[index].angle = float(heading[index])
         return velocity
 
-    def _handle_contacts(self) -> np.ndarray:
-        """Mark the cars that touched something in the last physics step; add damage."""
+    def _handle_contacts(self, velocities: np.ndarray) -> np.ndarray:
+        """Mark the cars that touched something in the last physics step; add damage.
+        ``velocities`` (n, 3): the ``vx, vy, omega`` set before that step (the damage models
+        here read the contacts' impulses only)."""
         touched = np.zeros(self.n, bool)
         contacts = [contact for log in self.contacts for contact in log.drain()]  # space after space
         impulse_model = self.config.damage_model == "impulse"

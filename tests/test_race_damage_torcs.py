@@ -15,6 +15,9 @@ from robo_arena.envs.race.damage import (barrier_damage, car_collision_impulse, 
                                          moves_into, point_velocity, torcs_damage, wall_normal)
 from robo_arena.sim.world import ROBOT, WALL, Contact
 
+# the walls' body: a shape holds its body weakly, so the tests keep it alive here
+STATIC_BODY = pymunk.Body(body_type=pymunk.Body.STATIC)
+
 COAST = np.array([[0.0, 0.0, 0.0, 0.0]])
 MOMENT = 1200.0 * (4.5**2 + 1.9**2) / 12.0  # our car's yaw inertia: 2386 kg m^2
 
@@ -75,7 +78,7 @@ def test_car_damage_is_a_tenth_of_the_impulse_truncated():
 
 
 def test_wall_normal_points_from_the_car_into_the_wall():
-    segment = pymunk.Segment(pymunk.Body(body_type=pymunk.Body.STATIC), (0.0, 0.0), (10.0, 0.0), 0.1)
+    segment = pymunk.Segment(STATIC_BODY, (0.0, 0.0), (10.0, 0.0), 0.1)
     assert wall_normal(segment, (5.0, 3.0)) == pytest.approx((0.0, -1.0))
     assert wall_normal(segment, (5.0, -3.0)) == pytest.approx((0.0, 1.0))
 
@@ -93,7 +96,7 @@ def _wall_contact(car, wall, points, normal=(0.0, 1.0)):
 
 def test_each_corner_moving_into_the_wall_is_charged_once():
     car = _car()  # nose along +x, the wall 1 m to its left (y = 1)
-    wall = pymunk.Segment(pymunk.Body(body_type=pymunk.Body.STATIC), (-50.0, 1.0), (50.0, 1.0), 0.1)
+    wall = pymunk.Segment(STATIC_BODY, (-50.0, 1.0), (50.0, 1.0), 0.1)
     index, alive = {car: 0}, np.array([True])
     v = np.array([[30.0, 12.0, 0.0]])  # 12 m/s into the wall: 99 a corner (above)
     left_corners = _wall_contact(car, wall, [(2.2, 0.95), (-2.2, 0.95)])
@@ -114,7 +117,7 @@ def test_a_corner_at_a_segment_end_is_charged_by_the_wall_normal():
     """Where a corner passes the end of a wall segment pymunk's normal turns along the wall;
     the charge still follows the segment's own normal (TORCS's barrier normal)."""
     car = _car()
-    wall = pymunk.Segment(pymunk.Body(body_type=pymunk.Body.STATIC), (2.3, 1.0), (50.0, 1.0), 0.1)
+    wall = pymunk.Segment(STATIC_BODY, (2.3, 1.0), (50.0, 1.0), 0.1)
     at_the_end = _wall_contact(car, wall, [(2.2, 0.95)], normal=(1.0, 0.0))
     v = np.array([[30.0, 12.0, 0.0]])
     assert barrier_damage((30.0, 12.0), (1.0, 0.0)) == 3879  # what the arbiter's normal would charge

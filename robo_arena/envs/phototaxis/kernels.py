@@ -30,8 +30,8 @@ from robo_arena.sim.compiled import complex_abs, complex_product, njit
 N_DISTANCE = sensors.N_DISTANCE
 N_LIGHT = sensors.N_LIGHT
 DISTANCE_ANGLES = sensors.DISTANCE_ANGLES.copy()
-AT = np.ascontiguousarray(np.stack([sensors._AT.real, sensors._AT.imag]))  # (2, 4)
-LOOK_BACK = np.ascontiguousarray(np.stack([sensors._LOOK_BACK.real, sensors._LOOK_BACK.imag]))
+AT = np.ascontiguousarray(np.stack([sensors.SENSOR_OFFSETS.real, sensors.SENSOR_OFFSETS.imag]))  # (2, 4)
+LOOK_BACK = np.ascontiguousarray(np.stack([sensors.LOOK_BACK.real, sensors.LOOK_BACK.imag]))
 INV_HALF_DISTANCE = 1.0 / sensors.LIGHT_HALF_DISTANCE
 TWO_PI = 2.0 * np.pi
 

@@ -87,11 +87,11 @@ def light_readings(position: np.ndarray, heading: np.ndarray, light: np.ndarray,
     Complex arithmetic: a robot's heading is the unit ``z``, a sensor sits at
     ``centre + radius z e^(i position angle)`` and looks along ``z e^(i direction)``."""
     z = np.exp(1j * heading)[:, None]
-    offset = complex(light[0], light[1]) - (position[:, 0] + 1j * position[:, 1])[:, None] - radius * z * _AT
+    offset = complex(light[0], light[1]) - (position[:, 0] + 1j * position[:, 1])[:, None] - radius * z * SENSOR_OFFSETS
     d = np.abs(offset)
-    cosine = (offset * (z.conjugate() * _LOOK_BACK)).real / np.maximum(d, 1e-12)
+    cosine = (offset * (z.conjugate() * LOOK_BACK)).real / np.maximum(d, 1e-12)
     return np.maximum(cosine, 0.0) / (1.0 + (d * (1.0 / LIGHT_HALF_DISTANCE)) ** 2)
 
 
-_AT = np.exp(1j * LIGHT_POSITION_ANGLES)  # sensor positions on the unit rim, robot frame
-_LOOK_BACK = np.exp(-1j * LIGHT_DIRECTIONS)  # rotates a world offset into each sensor's axis frame
+SENSOR_OFFSETS = np.exp(1j * LIGHT_POSITION_ANGLES)  # sensor positions on the unit rim, robot frame
+LOOK_BACK = np.exp(-1j * LIGHT_DIRECTIONS)  # rotates a world offset into each sensor's axis frame

@@ -126,20 +126,20 @@ class Floor:
         n_b, n_shared = len(b) - shared, shared - 1
         self.seg_a = np.concatenate([b[shared - 1 : -1], a[: shared - 1], a[shared - 1 : -1]])
         self.seg_b = np.concatenate([b[shared:], a[1:shared], a[shared:]])
-        self._slices = {"A": slice(n_b, len(self.seg_a)), "B": slice(0, n_b + n_shared)}
+        self.slices = {"A": slice(n_b, len(self.seg_a)), "B": slice(0, n_b + n_shared)}
         s_a, s_b = self.routes["A"].arclength, self.routes["B"].arclength
-        self._seg_start_s = {"A": s_a[:-1], "B": np.concatenate([s_b[shared - 1 : -1], s_b[: shared - 1]])}
+        self.seg_start_s = {"A": s_a[:-1], "B": np.concatenate([s_b[shared - 1 : -1], s_b[: shared - 1]])}
         e = self.seg_b - self.seg_a
-        self._ax, self._ay, self._ex, self._ey = (np.ascontiguousarray(v) for v in (*self.seg_a.T, *e.T))
-        self._inv_l2 = 1.0 / (e**2).sum(axis=1)
-        self._seg_length = np.sqrt((e**2).sum(axis=1))
-        self._branch_slices = {}
+        self.ax, self.ay, self.ex, self.ey = (np.ascontiguousarray(v) for v in (*self.seg_a.T, *e.T))
+        self.inv_l2 = 1.0 / (e**2).sum(axis=1)
+        self.seg_length = np.sqrt((e**2).sum(axis=1))
+        self.branch_slices = {}
         for name, route in self.routes.items():
-            columns = np.arange(len(self.seg_a))[self._slices[name]]
-            start_s = self._seg_start_s[name]
-            mid = start_s + 0.5 * self._seg_length[columns]
+            columns = np.arange(len(self.seg_a))[self.slices[name]]
+            start_s = self.seg_start_s[name]
+            mid = start_s + 0.5 * self.seg_length[columns]
             own = np.flatnonzero((mid > self.split_s + BRANCH_PART[0]) & (mid < self.split_s + BRANCH_PART[1]))
-            self._branch_slices[name] = slice(int(columns[own[0]]), int(columns[own[-1]]) + 1)
+            self.branch_slices[name] = slice(int(columns[own[0]]), int(columns[own[-1]]) + 1)
         self.goal = np.array(GOAL)
         self.beacon = np.array(BEACON)
         self.box_size = float(box_size)
@@ -179,12 +179,12 @@ class Floor:
     def _distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Squared distance (K, M) from each point to each line segment, and the position (K, M)
         in [0, 1] of the nearest point along the segment."""
-        wx = points[:, 0:1] - self._ax
-        wy = points[:, 1:2] - self._ay
-        along = (wx * self._ex + wy * self._ey) * self._inv_l2
+        wx = points[:, 0:1] - self.ax
+        wy = points[:, 1:2] - self.ay
+        along = (wx * self.ex + wy * self.ey) * self.inv_l2
         np.clip(along, 0.0, 1.0, out=along)
-        wx -= along * self._ex
-        wy -= along * self._ey
+        wx -= along * self.ex
+        wy -= along * self.ey
         return wx * wx + wy * wy, along
 
     def reflectance(self, points: np.ndarray) -> np.ndarray:
@@ -203,13 +203,13 @@ class Floor:
         d2, along = self._distances(np.concatenate([ground, centres]) if g else centres)
         c2 = d2[g:]
         corridor = ROUTE_CORRIDOR**2
-        on_a = c2[:, self._branch_slices["A"]].min(axis=1) <= corridor
-        on_b = c2[:, self._branch_slices["B"]].min(axis=1) <= corridor
+        on_a = c2[:, self.branch_slices["A"]].min(axis=1) <= corridor
+        on_b = c2[:, self.branch_slices["B"]].min(axis=1) <= corridor
         branch = np.where(on_b, 2, np.where(on_a, 1, 0))
-        part = self._slices[route]
+        part = self.slices[route]
         k = np.argmin(c2[:, part], axis=1)
         column = k + part.start
-        progress = self._seg_start_s[route][k] + along[g + np.arange(len(centres)), column] * self._seg_length[column]
+        progress = self.seg_start_s[route][k] + along[g + np.arange(len(centres)), column] * self.seg_length[column]
         return LineQuery(self._reflectance(d2[:g]), branch, progress)
 
     def branch_at(self, points: np.ndarray) -> np.ndarray:

@@ -57,20 +57,20 @@ class RoverGeometry:
     """
 
     def __init__(self, floor, rays, objects: np.ndarray):
-        self.rays = np.ascontiguousarray(np.vstack([rays._rim, rays._ray]))
-        near_lo = np.column_stack([rays._inner_lo, rays._box_lo])
-        near_hi = np.column_stack([rays._inner_hi, rays._box_hi])
+        self.rays = np.ascontiguousarray(np.vstack([rays.rim_points, rays.ray_directions]))
+        near_lo = np.column_stack([rays.inner_lo, rays.box_lo])
+        near_hi = np.column_stack([rays.inner_hi, rays.box_hi])
         self.slabs = np.ascontiguousarray(np.vstack([rays.lo, rays.hi, near_lo, near_hi]))
-        self.table = np.ascontiguousarray(np.vstack([sensors.PROXIMITY_TABLE_DISTANCE, rays._table]))
+        self.table = np.ascontiguousarray(np.vstack([sensors.PROXIMITY_TABLE_DISTANCE, rays.response_table]))
         self.lateral = sensors.GROUND_LATERAL.copy()
-        self.segments = np.ascontiguousarray(np.stack([floor._ax, floor._ay, floor._ex, floor._ey, floor._inv_l2,
-                                                       floor._seg_length]))
+        self.segments = np.ascontiguousarray(np.stack([floor.ax, floor.ay, floor.ex, floor.ey, floor.inv_l2,
+                                                       floor.seg_length]))
         self.route_s, self.bounds = {}, {}
-        for name, part in floor._slices.items():
+        for name, part in floor.slices.items():
             along = np.zeros(self.segments.shape[1])
-            along[part] = floor._seg_start_s[name]
+            along[part] = floor.seg_start_s[name]
             self.route_s[name] = along
-            self.bounds[name] = np.array([*_bounds(floor._branch_slices["A"]), *_bounds(floor._branch_slices["B"]),
+            self.bounds[name] = np.array([*_bounds(floor.branch_slices["A"]), *_bounds(floor.branch_slices["B"]),
                                           *_bounds(part)], dtype=np.int64)
         self.points = np.ascontiguousarray(np.vstack([floor.beacon, floor.goal, objects]), dtype=np.float64)
         self.radius = float(rays.radius)

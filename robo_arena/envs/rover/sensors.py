@@ -97,20 +97,20 @@ class ProximityRays:
         self.lo, self.hi = rectangles(inner, boxes)
         rim = np.repeat(PROXIMITY_ANGLES, len(PROXIMITY_CONE))  # each ray starts where its sensor sits
         ray = rim + np.tile(PROXIMITY_CONE, N_PROXIMITY)
-        self._rim = radius * np.stack([np.cos(rim), np.sin(rim)])  # (2, 24) in the robot frame
-        self._ray = np.stack([np.cos(ray), np.sin(ray)])
-        self._table = PROXIMITY_TABLE_RAW / 4095.0
+        self.rim_points = radius * np.stack([np.cos(rim), np.sin(rim)])  # (2, 24) in the robot frame
+        self.ray_directions = np.stack([np.cos(ray), np.sin(ray)])
+        self.response_table = PROXIMITY_TABLE_RAW / 4095.0
         # A rover whose centre is farther than this from every face reads 0 on every sensor.
         self.reach = radius + PROXIMITY_RANGE
-        self._inner_lo, self._inner_hi = self.lo[:, 0] + self.reach, self.hi[:, 0] - self.reach
-        self._box_lo, self._box_hi = self.lo[:, 1:] - self.reach, self.hi[:, 1:] + self.reach
+        self.inner_lo, self.inner_hi = self.lo[:, 0] + self.reach, self.hi[:, 0] - self.reach
+        self.box_lo, self.box_hi = self.lo[:, 1:] - self.reach, self.hi[:, 1:] + self.reach
 
     def _anything_near(self, position: np.ndarray, sensed: np.ndarray) -> bool:
         """Whether some rover is within ``reach`` of a wall, a box or a sensed rover (else all read 0)."""
-        if ((position < self._inner_lo) | (position > self._inner_hi)).any():
+        if ((position < self.inner_lo) | (position > self.inner_hi)).any():
             return True
         x, y = position[:, 0:1], position[:, 1:2]
-        if ((x > self._box_lo[0]) & (x < self._box_hi[0]) & (y > self._box_lo[1]) & (y < self._box_hi[1])).any():
+        if ((x > self.box_lo[0]) & (x < self.box_hi[0]) & (y > self.box_lo[1]) & (y < self.box_hi[1])).any():
             return True
         if len(position) > 1 and sensed.any():
             d2 = ((position[:, None, :] - position[None, sensed, :]) ** 2).sum(axis=2)  # (n, sensed)
@@ -125,7 +125,7 @@ class ProximityRays:
         if not self._anything_near(position, sensed):
             return np.zeros((n, N_PROXIMITY))
         c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
-        (rx, ry), (ux, uy) = self._rim, self._ray
+        (rx, ry), (ux, uy) = self.rim_points, self.ray_directions
         origins = np.empty((n, len(rx), 2))
         origins[..., 0] = position[:, 0:1] + c * rx - s * ry
         origins[..., 1] = position[:, 1:2] + s * rx + c * ry
@@ -142,7 +142,7 @@ class ProximityRays:
             distance = np.minimum(distance, to_robot.min(axis=1))
         # The nearest of a sensor's rays gives the largest reading (the response falls with distance).
         nearest = distance.reshape(n, N_PROXIMITY, len(PROXIMITY_CONE)).min(axis=2)
-        reading = np.interp(nearest, PROXIMITY_TABLE_DISTANCE, self._table)
+        reading = np.interp(nearest, PROXIMITY_TABLE_DISTANCE, self.response_table)
         return np.where(nearest < PROXIMITY_RANGE, reading, 0.0)
 
 

@@ -168,7 +168,7 @@ def test_rollouts_are_the_same_with_and_without_the_kernels(seed):
 def test_action_fast_path_equals_the_shared_checks():
     from gymnasium import spaces
 
-    from robo_arena.envs.rover.actions import BoxBounds, box_actions_into
+    from robo_arena.sim.box_actions import BoxBounds, box_actions_into
     from robo_arena.sim.validation import check_action_batch
 
     rng = np.random.default_rng(4)

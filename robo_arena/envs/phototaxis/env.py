@@ -8,7 +8,7 @@ from gymnasium import spaces
 from robo_arena.envs.phototaxis.config import PhototaxisConfig
 from robo_arena.envs.phototaxis.rendering import PhototaxisRenderer
 from robo_arena.envs.phototaxis.simulation import PhototaxisSimulation
-from robo_arena.envs.rover.actions import BoxBounds, box_actions_into
+from robo_arena.sim.box_actions import BoxBounds, box_actions_into
 from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import SimulationEnv
 from robo_arena.sim.time_limit import check_not_both

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from robo_arena.envs.rover.actions import BoxBounds, box_actions_into
+from robo_arena.sim.box_actions import BoxBounds, box_actions_into
 from robo_arena.envs.rover.config import RoverConfig
 from robo_arena.envs.rover.rendering import RoverRenderer
 from robo_arena.envs.rover.simulation import RoverSimulation

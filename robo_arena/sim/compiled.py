@@ -146,8 +146,8 @@ if _numba is not None:
     from numba.extending import intrinsic as _intrinsic
 
     @_intrinsic
-    def _fma(typingctx, x, y, z):
-        """``x * y + z`` rounded once (LLVM's ``llvm.fma.f64``)."""
+    def fma(typingctx, x, y, z):
+        """``x * y + z`` rounded once (LLVM's ``llvm.fma.f64``), in compiled code only."""
         signature = _types.float64(_types.float64, _types.float64, _types.float64)
 
         def codegen(context, builder, sig, args):
@@ -161,7 +161,7 @@ if _numba is not None:
         @_numba.njit(cache=True, inline="always")
         def complex_product(ar, ai, br, bi):
             """``(ar + i ai) * (br + i bi)`` as numpy's complex multiply rounds it: (re, im)."""
-            return _fma(ar, br, -(ai * bi)), _fma(ar, bi, ai * br)
+            return fma(ar, br, -(ai * bi)), fma(ar, bi, ai * br)
     else:
         @_numba.njit(cache=True, inline="always")
         def complex_product(ar, ai, br, bi):
@@ -172,7 +172,7 @@ if _numba is not None:
         @_numba.njit(cache=True, inline="always")
         def two_term_product(l0, x, l1, y):
             """``l0 x + l1 y`` as numpy's ``matmul`` rounds it (see the probe above)."""
-            return _fma(l1, y, l0 * x)
+            return fma(l1, y, l0 * x)
     else:
         @_numba.njit(cache=True, inline="always")
         def two_term_product(l0, x, l1, y):
@@ -190,7 +190,7 @@ if _numba is not None:
         larger = max(re, im)
         smaller = min(re, im)
         ratio = 0.0 if (larger == 0.0 or smaller == np.inf) else smaller / larger
-        return math.sqrt(_fma(ratio, ratio, 1.0)) * larger
+        return math.sqrt(fma(ratio, ratio, 1.0)) * larger
 
     if SCALED_COMPLEX_ABS:
         @_numba.njit(cache=True, inline="always")

@@ -52,21 +52,7 @@ def _numpy_fuses_segment_dots() -> bool:
 FUSED_SEGMENT_DOT = _numpy_fuses_segment_dots()
 
 if compiled.AVAILABLE:
-    from llvmlite import ir as _ir
-    from numba import types as _types
-    from numba.extending import intrinsic as _intrinsic
-
-    @_intrinsic
-    def fma(typingctx, x, y, z):
-        """``x * y + z`` rounded once (LLVM's ``llvm.fma.f64``), in compiled code only."""
-        signature = _types.float64(_types.float64, _types.float64, _types.float64)
-
-        def codegen(context, builder, sig, args):
-            double = _ir.DoubleType()
-            function = builder.module.declare_intrinsic("llvm.fma", [double], _ir.FunctionType(double, [double] * 3))
-            return builder.call(function, args)
-
-        return signature, codegen
+    from robo_arena.sim.compiled import fma
 
 if compiled.AVAILABLE and FUSED_SEGMENT_DOT:
     @njit

@@ -294,9 +294,12 @@ SCALE: dict[str, tuple[str, str]] = {
     "phototaxis-v0": (
         "robo-arena bench --tasks phototaxis-v0 --methods bbr ga-seed001-trnn ga-seed001-pnn ppo --seeds 10 "
         "--budget 300000 --executor process --workers 2 --out results/published/phototaxis-v0; the same with "
-        "--methods ga-seed001-trnn-random ga-seed001-trnn-total --seeds 5",
+        "--methods ga-seed001-trnn-random ga-seed001-trnn-total --seeds 5, and with --methods cmaes openai-es "
+        "--seeds 3 (serial, added later)",
         "10 seeds as seed 001 ran (5 for the two extra TRNN cells); 300,000 agent-steps, a quarter of the "
-        "task's default (about 50 of seed 001's 200 generations), 2-4 minutes a GA run",
+        "task's default (about 50 of seed 001's 200 generations), 2-4 minutes a GA run; the ES cells (issue 24) "
+        "at the GAs' budget, 3 seeds each, 4-40 minutes a run beside other jobs: the runs that finished before "
+        "the session ended (cmaes x 3, openai-es x 2)",
     ),
     "phototaxis-v0-paper": (
         "robo-arena bench --tasks phototaxis-v0 --methods ga-seed001-trnn-paper ga-seed001-pnn-paper --seeds 5 "
@@ -393,6 +396,13 @@ SCALE: dict[str, tuple[str, str]] = {
         "ga-seed003-paper's one-deviation ablations on the task itself, up to 3 seeds each, 8-13 minutes a run "
         "beside other jobs; the runs that finished before the session ended (+uniform11 x 3, +elite x 2, "
         "+bias x 2; re-running the command adds the rest; no finding rests on it)",
+    ),
+    "race-clean-laps-v1-ppo-kth": (
+        "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 "
+        "--out results/published/race-clean-laps-v1-ppo-kth",
+        "PPO with seed 003's kth reward on the task itself (100 clean laps, the harness's 40,000,000 agent-steps), "
+        "seed 003 Table 4.1's 10 seeds; one run at a time beside other jobs, about 50 minutes a run: the seeds "
+        "that finished before the session ended (re-running the command adds the rest; no finding rests on it)",
     ),
     "race-sb3-offpolicy": (
         "for s in 1 2 3: robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods sac dqn td3 --seeds $s "

@@ -105,6 +105,26 @@ def ray_segment_table_distance(px, py, dx, dy, rhs, max_range, eps_t, u_half):
 
 
 @njit
+def numpy_minimum(a, b):
+    """``np.minimum`` of two floats: the smaller, NaN if either is."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a <= b else b
+
+
+@njit
+def numpy_maximum(a, b):
+    """``np.maximum`` of two floats: the larger, NaN if either is."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a >= b else b
+
+
+@njit
 def ray_circle_hit(ox, oy, dx, dy, cx, cy, r2):
     """Distance along the unit ray from ``(ox, oy)`` along ``(dx, dy)`` to the circle of squared
     radius ``r2`` at ``(cx, cy)``: inf if missed, 0 if the ray starts inside."""

@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from robo_arena.envs.phototaxis import sensors
+from robo_arena.sim.robot_kernels import numpy_maximum, numpy_minimum, ray_circle_hit
 from robo_arena.sim.compiled import complex_abs, complex_product, njit
 
 N_DISTANCE = sensors.N_DISTANCE
@@ -34,26 +35,6 @@ AT = np.ascontiguousarray(np.stack([sensors.SENSOR_OFFSETS.real, sensors.SENSOR_
 LOOK_BACK = np.ascontiguousarray(np.stack([sensors.LOOK_BACK.real, sensors.LOOK_BACK.imag]))
 INV_HALF_DISTANCE = 1.0 / sensors.LIGHT_HALF_DISTANCE
 TWO_PI = 2.0 * np.pi
-
-
-@njit
-def _minimum(a, b):
-    """``np.minimum``: the smaller, NaN if either is."""
-    if a != a:
-        return a
-    if b != b:
-        return b
-    return a if a <= b else b
-
-
-@njit
-def _maximum(a, b):
-    """``np.maximum``: the larger, NaN if either is."""
-    if a != a:
-        return a
-    if b != b:
-        return b
-    return a if a >= b else b
 
 
 # ------------------------------------------------------------------------------ layouts
@@ -67,8 +48,8 @@ def try_obstacles_kernel(rng, n, width, height, gap, side_lo, side_hi, max_tries
         for _ in range(max_tries):
             w = side_lo + (side_hi - side_lo) * rng.random()
             h = side_lo + (side_hi - side_lo) * rng.random()
-            x0 = gap + (_maximum(gap, width - gap - w) - gap) * rng.random()
-            y0 = gap + (_maximum(gap, height - gap - h) - gap) * rng.random()
+            x0 = gap + (numpy_maximum(gap, width - gap - w) - gap) * rng.random()
+            y0 = gap + (numpy_maximum(gap, height - gap - h) - gap) * rng.random()
             x1, y1 = x0 + w, y0 + h
             fits = x1 <= width - gap and y1 <= height - gap
             for b in range(k):
@@ -89,18 +70,18 @@ def try_obstacles_kernel(rng, n, width, height, gap, side_lo, side_hi, max_tries
 @njit
 def clearance_kernel(x, y, width, height, boxes):
     """``robots.rectangle_clearance`` of one point: metres to the nearest wall or box surface."""
-    wall = _minimum(_minimum(x, width - x), _minimum(y, height - y))
+    wall = numpy_minimum(numpy_minimum(x, width - x), numpy_minimum(y, height - y))
     if boxes.shape[0] == 0:
         return wall
     nearest = 0.0
     for b in range(boxes.shape[0]):
-        dx = _maximum(boxes[b, 0] - x, x - boxes[b, 2])
-        dy = _maximum(boxes[b, 1] - y, y - boxes[b, 3])
-        outside = math.hypot(_maximum(dx, 0.0), _maximum(dy, 0.0))
-        inside = _minimum(_maximum(dx, dy), 0.0)
+        dx = numpy_maximum(boxes[b, 0] - x, x - boxes[b, 2])
+        dy = numpy_maximum(boxes[b, 1] - y, y - boxes[b, 3])
+        outside = math.hypot(numpy_maximum(dx, 0.0), numpy_maximum(dy, 0.0))
+        inside = numpy_minimum(numpy_maximum(dx, dy), 0.0)
         value = outside + inside
-        nearest = value if b == 0 else _minimum(nearest, value)
-    return _minimum(wall, nearest)
+        nearest = value if b == 0 else numpy_minimum(nearest, value)
+    return numpy_minimum(wall, nearest)
 
 
 @njit
@@ -135,16 +116,16 @@ def _ray_box(ox, oy, dx, dy, lo, hi):
     for b in range(lo.shape[0]):
         tx_lo, tx_hi = (lo[b, 0] - ox) * ix, (hi[b, 0] - ox) * ix
         ty_lo, ty_hi = (lo[b, 1] - oy) * iy, (hi[b, 1] - oy) * iy
-        enter = _maximum(_minimum(tx_lo, tx_hi), _minimum(ty_lo, ty_hi))
-        leave = _minimum(_maximum(tx_lo, tx_hi), _maximum(ty_lo, ty_hi))
+        enter = numpy_maximum(numpy_minimum(tx_lo, tx_hi), numpy_minimum(ty_lo, ty_hi))
+        leave = numpy_minimum(numpy_maximum(tx_lo, tx_hi), numpy_maximum(ty_lo, ty_hi))
         if b == 0:
             wall = leave  # the origin is inside the arena: the ray leaves it at a wall
             continue
         t = enter if (enter <= leave and enter >= 0.0) else np.inf
-        nearest = t if b == 1 else _minimum(nearest, t)
+        nearest = t if b == 1 else numpy_minimum(nearest, t)
     if lo.shape[0] == 1:
         return wall
-    return _minimum(wall, nearest)
+    return numpy_minimum(wall, nearest)
 
 
 @njit
@@ -168,21 +149,12 @@ def distance_kernel(position, heading, present, radius, lo, hi, sensor_range, ou
                 for j in range(n):
                     if not present[j]:
                         continue
-                    if j == i:
-                        t = np.inf  # a robot does not see itself
-                    else:
-                        wx = ox - position[j, 0]
-                        wy = oy - position[j, 1]
-                        b = wx * dx + wy * dy
-                        c = (wx * wx + wy * wy) - r2
-                        disc = b * b - c
-                        t = -b - math.sqrt(disc) if disc >= 0.0 else np.nan
-                        t = t if (disc >= 0.0 and t >= 0.0) else np.inf
-                        t = 0.0 if c <= 0.0 else t
-                    to_robot = t if first else _minimum(to_robot, t)
+                    # a robot does not see itself
+                    t = np.inf if j == i else ray_circle_hit(ox, oy, dx, dy, position[j, 0], position[j, 1], r2)
+                    to_robot = t if first else numpy_minimum(to_robot, t)
                     first = False
-                distance = _minimum(distance, to_robot)
-            out[i, a] = _minimum(_maximum(1.0 - (distance - radius) / sensor_range, 0.0), 1.0)
+                distance = numpy_minimum(distance, to_robot)
+            out[i, a] = numpy_minimum(numpy_maximum(1.0 - (distance - radius) / sensor_range, 0.0), 1.0)
 
 
 @njit
@@ -198,9 +170,9 @@ def light_kernel(position, heading, light, radius, out):
             d = complex_abs(o_re, o_im)
             br, bi = complex_product(zr, -zi, LOOK_BACK[0, k], LOOK_BACK[1, k])
             projected, _ = complex_product(o_re, o_im, br, bi)
-            cosine = projected / _maximum(d, 1e-12)
+            cosine = projected / numpy_maximum(d, 1e-12)
             q = d * INV_HALF_DISTANCE
-            out[i, k] = _maximum(cosine, 0.0) / (1.0 + q * q)
+            out[i, k] = numpy_maximum(cosine, 0.0) / (1.0 + q * q)
 
 
 # -------------------------------------------------------------------------------- step
@@ -208,8 +180,8 @@ def light_kernel(position, heading, light, radius, out):
 def _overlaps(x, y, solids, r2):
     """``Layout.overlaps`` of one point: ``solids`` (4 + k, 4) rows ``xmin, ymin, xmax, ymax``."""
     for b in range(solids.shape[0]):
-        gx = x - _minimum(_maximum(x, solids[b, 0]), solids[b, 2])
-        gy = y - _minimum(_maximum(y, solids[b, 1]), solids[b, 3])
+        gx = x - numpy_minimum(numpy_maximum(x, solids[b, 0]), solids[b, 2])
+        gy = y - numpy_minimum(numpy_maximum(y, solids[b, 1]), solids[b, 3])
         if gx * gx + gy * gy < r2:
             return True
     return False
@@ -232,7 +204,7 @@ def step_kernel(actions, angle_mode, max_deviation, travel, max_wheel_speed, axl
     for i in range(n):
         live = 1.0 if alive[i] else 0.0
         for k in range(commands.shape[1]):
-            commands[i, k] = _minimum(_maximum(actions[i, k], -1.0), 1.0) * live
+            commands[i, k] = numpy_minimum(numpy_maximum(actions[i, k], -1.0), 1.0) * live
         if angle_mode:
             turned = heading[i] + commands[i, 0] * max_deviation
             step_length = travel * live

@@ -22,6 +22,7 @@ import numpy as np
 
 from robo_arena.envs.rover import sensors
 from robo_arena.envs.rover.arena import EDGE_BLUR, LINE_WIDTH, ROUTE_CORRIDOR
+from robo_arena.sim.robot_kernels import numpy_maximum, numpy_minimum, ray_circle_hit
 from robo_arena.sim.compiled import njit
 
 N_PROXIMITY = sensors.N_PROXIMITY
@@ -127,26 +128,6 @@ def _fmax(a, b):
 
 
 @njit
-def _minimum(a, b):
-    """``np.minimum``: the smaller, NaN if either is."""
-    if a != a:
-        return a
-    if b != b:
-        return b
-    return a if a <= b else b
-
-
-@njit
-def _maximum(a, b):
-    """``np.maximum``: the larger, NaN if either is."""
-    if a != a:
-        return a
-    if b != b:
-        return b
-    return a if a >= b else b
-
-
-@njit
 def numpy_interp(x, xp, fp):
     """``np.interp(x, xp, fp)`` for one ``x`` (``xp`` increasing), in numpy's arithmetic."""
     if x != x:
@@ -212,10 +193,10 @@ def _cast_in_boxes(ox, oy, dx, dy, slabs, max_range):
         if b == 0:
             wall = far
             continue
-        near_box = _maximum(near, 0.0)
+        near_box = numpy_maximum(near, 0.0)
         to_box = near_box if far >= near_box else np.inf
-        nearest_box = _minimum(nearest_box, to_box)
-    return _minimum(_minimum(wall, nearest_box), max_range)
+        nearest_box = numpy_minimum(nearest_box, to_box)
+    return numpy_minimum(numpy_minimum(wall, nearest_box), max_range)
 
 
 @njit
@@ -250,21 +231,12 @@ def proximity_kernel(position, heading, sensed, rays, slabs, table, radius, robo
                     for j in range(n):
                         if not sensed[j]:
                             continue
-                        if j == i:
-                            t = np.inf  # a robot does not see itself
-                        else:
-                            wx = ox - position[j, 0]
-                            wy = oy - position[j, 1]
-                            b = wx * dx + wy * dy
-                            cc = (wx * wx + wy * wy) - r2
-                            disc = b * b - cc
-                            t = -b - math.sqrt(disc) if disc >= 0.0 else np.nan
-                            t = t if (disc >= 0.0 and t >= 0.0) else np.inf
-                            t = 0.0 if cc <= 0.0 else t
-                        to_robot = t if first else _minimum(to_robot, t)
+                        # a robot does not see itself
+                        t = np.inf if j == i else ray_circle_hit(ox, oy, dx, dy, position[j, 0], position[j, 1], r2)
+                        to_robot = t if first else numpy_minimum(to_robot, t)
                         first = False
-                    distance = _minimum(distance, to_robot)
-                nearest = distance if m == 0 else _minimum(nearest, distance)
+                    distance = numpy_minimum(distance, to_robot)
+                nearest = distance if m == 0 else numpy_minimum(nearest, distance)
             reading = numpy_interp(nearest, table[0], table[1])
             out[i, k] = reading if nearest < PROXIMITY_RANGE else 0.0
 
@@ -275,7 +247,7 @@ def _segment_distance(px, py, segments, j):
     wx = px - segments[0, j]
     wy = py - segments[1, j]
     along = (wx * segments[2, j] + wy * segments[3, j]) * segments[4, j]
-    along = _minimum(_maximum(along, 0.0), 1.0)
+    along = numpy_minimum(numpy_maximum(along, 0.0), 1.0)
     wx -= along * segments[2, j]
     wy -= along * segments[3, j]
     return wx * wx + wy * wy, along
@@ -297,9 +269,9 @@ def line_kernel(position, heading, segments, lateral, route_s, bounds, ground, b
             best = np.inf
             for j in range(m):
                 d2, _ = _segment_distance(gx, gy, segments, j)
-                best = d2 if j == 0 else _minimum(best, d2)
+                best = d2 if j == 0 else numpy_minimum(best, d2)
             value = (math.sqrt(best) - HALF_LINE) * INV_BLUR + 0.5
-            ground[i, k] = _minimum(_maximum(value, 0.0), 1.0)
+            ground[i, k] = numpy_minimum(numpy_maximum(value, 0.0), 1.0)
         near_a = np.inf
         near_b = np.inf
         best = np.inf
@@ -308,9 +280,9 @@ def line_kernel(position, heading, segments, lateral, route_s, bounds, ground, b
         for j in range(m):
             d2, along = _segment_distance(px, py, segments, j)
             if bounds[0] <= j < bounds[1]:
-                near_a = d2 if j == bounds[0] else _minimum(near_a, d2)
+                near_a = d2 if j == bounds[0] else numpy_minimum(near_a, d2)
             if bounds[2] <= j < bounds[3]:
-                near_b = d2 if j == bounds[2] else _minimum(near_b, d2)
+                near_b = d2 if j == bounds[2] else numpy_minimum(near_b, d2)
             if bounds[4] <= j < bounds[5] and (best_j < 0 or d2 < best):
                 best, best_j, best_along = d2, j, along
         branch[i] = 2 if near_b <= CORRIDOR2 else (1 if near_a <= CORRIDOR2 else 0)
@@ -355,7 +327,7 @@ def drive_kernel(commands, alive, max_wheel_speed, axle, clipped, speed, turn):
     forward speed and turn rate (``drive.wheel_speeds`` then ``drive.body_twist``)."""
     for i in range(commands.shape[0]):
         for k in range(2):
-            clipped[i, k] = _minimum(_maximum(commands[i, k], -1.0), 1.0) if alive[i] else 0.0
+            clipped[i, k] = numpy_minimum(numpy_maximum(commands[i, k], -1.0), 1.0) if alive[i] else 0.0
         v_left = clipped[i, 0] * max_wheel_speed
         v_right = clipped[i, 1] * max_wheel_speed
         speed[i] = 0.5 * (v_left + v_right)
@@ -388,14 +360,14 @@ def account_kernel(alive_before, alive, reached, commands, proximity, ground, br
         # The first branch entered is the route taken.
         route[i] = branch[i] if (live and route_before[i] == 0 and branch[i] > 0) else route_before[i]
         for k in range(m):
-            object_min[i, k] = _minimum(object_min[i, k], math.hypot(px - points[2 + k, 0], py - points[2 + k, 1]))
+            object_min[i, k] = numpy_minimum(object_min[i, k], math.hypot(px - points[2 + k, 0], py - points[2 + k, 1]))
         # seed 002 Eq. 1-2 (RoverSimulation._accumulate_phi)
         left, right = commands[i, 0], commands[i, 1]
         forward = 0.5 * (left + right)
         turning = 0.5 * abs(left - right)
-        front_right = _maximum(_maximum(proximity[i, 0], proximity[i, 1]), proximity[i, 2])
-        front_left = _maximum(_maximum(proximity[i, 5], proximity[i, 6]), proximity[i, 7])
-        nearest = _maximum(front_right, front_left)
+        front_right = numpy_maximum(numpy_maximum(proximity[i, 0], proximity[i, 1]), proximity[i, 2])
+        front_left = numpy_maximum(numpy_maximum(proximity[i, 5], proximity[i, 6]), proximity[i, 7])
+        nearest = numpy_maximum(front_right, front_left)
         rho = 1.0 - (ground[i, 0] + ground[i, 1] + ground[i, 2]) * THIRD
         phi_sum[i] += forward * (1.0 - math.sqrt(turning)) * (1.0 - nearest) * rho
         phi_steps[i] += 1 if live else 0

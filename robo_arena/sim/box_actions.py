@@ -16,6 +16,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
+from robo_arena.sim import compiled
 from robo_arena.sim.compiled import njit
 
 _FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
@@ -57,3 +58,20 @@ def box_actions_into(actions, live_agents: list, rows: list, bounds: BoxBounds, 
         if not clip_row_kernel(value, low, high, out, row):
             return False
     return True
+
+
+class BoxActionFastPath:
+    """A :class:`~robo_arena.sim.parallel_env.SimulationEnv` mixin (listed before it) whose
+    agents share one 1-d ``Box`` action space: ``_step_commands`` takes :func:`box_actions_into`
+    when every action is well formed, the shared checks otherwise. The environment sets
+    ``self._bounds = BoxBounds(its action space)``."""
+
+    def _step_commands(self, actions: dict, width: int) -> tuple[list[str], list[int], np.ndarray]:
+        if compiled.enabled() and self._has_reset and self.agents:
+            stepping = self.agents
+            rows = [self.agent_index[agent] for agent in stepping]
+            commands = np.zeros((self.sim.n, width))
+            if box_actions_into(actions, stepping, rows, self._bounds, commands):
+                self._check_can_step()
+                return stepping, rows, commands
+        return super()._step_commands(actions, width)

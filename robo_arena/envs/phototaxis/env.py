@@ -8,7 +8,7 @@ from gymnasium import spaces
 from robo_arena.envs.phototaxis.config import PhototaxisConfig
 from robo_arena.envs.phototaxis.rendering import PhototaxisRenderer
 from robo_arena.envs.phototaxis.simulation import PhototaxisSimulation
-from robo_arena.sim.box_actions import BoxBounds, box_actions_into
+from robo_arena.sim.box_actions import BoxActionFastPath, BoxBounds
 from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import SimulationEnv
 from robo_arena.sim.time_limit import check_not_both
@@ -19,7 +19,7 @@ INFO_KEYS = ("reached_light", "distance_to_light", "stuck_steps", "fitness", "el
              "stuck")
 
 
-class PhototaxisEnv(SimulationEnv):
+class PhototaxisEnv(BoxActionFastPath, SimulationEnv):
     """Khepera-like robots seek a light among random obstacles (seed 001).
 
     ## Description
@@ -182,17 +182,6 @@ class PhototaxisEnv(SimulationEnv):
                       sim.elapsed.tolist(), sim.progress_steps.tolist(), sim.stuck.tolist())
         rows = [dict(zip(INFO_KEYS, values)) for values in columns]
         return {agent: rows[self.agent_index[agent]] for agent in agents}
-
-    def _step_commands(self, actions: dict, width: int) -> tuple[list[str], list[int], np.ndarray]:
-        """The shared checks' result, by the compiled fast path when every action is well formed."""
-        if compiled.enabled() and self._has_reset and self.agents:
-            stepping = self.agents
-            rows = [self.agent_index[agent] for agent in stepping]
-            commands = np.zeros((self.sim.n, width))
-            if box_actions_into(actions, stepping, rows, self._bounds, commands):
-                self._check_can_step()
-                return stepping, rows, commands
-        return super()._step_commands(actions, width)
 
     def _make_renderer(self) -> PhototaxisRenderer:
         return PhototaxisRenderer(self.sim.layout, self.render_mode, fps=self.metadata["render_fps"])

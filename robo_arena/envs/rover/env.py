@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from robo_arena.sim.box_actions import BoxBounds, box_actions_into
+from robo_arena.sim.box_actions import BoxActionFastPath, BoxBounds
 from robo_arena.envs.rover.config import RoverConfig
 from robo_arena.envs.rover.rendering import RoverRenderer
 from robo_arena.envs.rover.simulation import RoverSimulation
@@ -19,7 +19,7 @@ INFO_KEYS = ("route", "correct_route", "reached_goal", "collisions", "time_on_li
              "beacon", "fitness", "progress")
 
 
-class RoverEnv(SimulationEnv):
+class RoverEnv(BoxActionFastPath, SimulationEnv):
     """An e-puck rover follows a black line and picks its route by a beacon (seed 002).
 
     ## Description
@@ -190,17 +190,6 @@ class RoverEnv(SimulationEnv):
                             "time_on_line": on_line, "elapsed_s": elapsed, "beacon": sim.beacon,
                             "fitness": fitness, "progress": progress}
         return infos
-
-    def _step_commands(self, actions: dict, width: int) -> tuple[list[str], list[int], np.ndarray]:
-        """The shared checks' result, by the compiled fast path when every action is well formed."""
-        if compiled.enabled() and self._has_reset and self.agents:
-            stepping = self.agents
-            rows = [self.agent_index[agent] for agent in stepping]
-            commands = np.zeros((self.sim.n, width))
-            if box_actions_into(actions, stepping, rows, self._bounds, commands):
-                self._check_can_step()
-                return stepping, rows, commands
-        return super()._step_commands(actions, width)
 
     def _make_renderer(self) -> RoverRenderer:
         return RoverRenderer(self.sim.floor, self.render_mode, fps=self.metadata["render_fps"])

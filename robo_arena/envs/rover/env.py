@@ -9,7 +9,6 @@ from robo_arena.sim.box_actions import BoxActionFastPath, BoxBounds
 from robo_arena.envs.rover.config import RoverConfig
 from robo_arena.envs.rover.rendering import RoverRenderer
 from robo_arena.envs.rover.simulation import RoverSimulation
-from robo_arena.sim import compiled
 from robo_arena.sim.parallel_env import SimulationEnv
 from robo_arena.sim.time_limit import check_not_both
 from robo_arena.sim.validation import check_reset_options, config_from_kwargs, parse_start_option

@@ -298,8 +298,7 @@ SCALE: dict[str, tuple[str, str]] = {
         "--seeds 3 (serial, added later)",
         "10 seeds as seed 001 ran (5 for the two extra TRNN cells); 300,000 agent-steps, a quarter of the "
         "task's default (about 50 of seed 001's 200 generations), 2-4 minutes a GA run; the ES cells (issue 24) "
-        "at the GAs' budget, 3 seeds each, 4-40 minutes a run beside other jobs: the runs that finished before "
-        "the session ended (cmaes x 3, openai-es x 2)",
+        "at the GAs' budget, 3 seeds each (no finding rests on them), 4-40 minutes a run beside other jobs",
     ),
     "phototaxis-v0-paper": (
         "robo-arena bench --tasks phototaxis-v0 --methods ga-seed001-trnn-paper ga-seed001-pnn-paper --seeds 5 "

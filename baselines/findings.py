@@ -330,10 +330,12 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-cars-per-race-v0": (
         "robo-arena bench --tasks race-cars-per-race-v0 --methods rankga-seed000-k1 rankga-seed000-k2 "
         "rankga-seed000-k4 rankga-seed000 rankga-seed000-k16 --seeds 5 --budget 1000000 --executor process "
-        "--workers 2 --out results/published/race-cars-per-race-v0; bbr with --seeds 10",
+        "--workers 2 --out results/published/race-cars-per-race-v0; bbr with --seeds 10; cmaes openai-es with --seeds 3 "
+        "(serial, added later)",
         "5 seeds of 1,000,000 agent-steps per k (10 % of the default 10,000,000; seed 000 ran 10 per k; k = 2 "
         "to 16 run again after the race-distance fitness fix of the changelog, k = 1 is unaffected by it): 1-4 "
-        "minutes a run",
+        "minutes a run; the ES cells (issue 24) at the same budget, 3 seeds each (no finding rests on them), 2-29 "
+        "minutes a run beside other jobs",
     ),
     "race-clean-laps-v0": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 ga-seed003-c5 --seeds 5 "
@@ -400,7 +402,7 @@ SCALE: dict[str, tuple[str, str]] = {
         "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 "
         "--out results/published/race-clean-laps-v1-ppo-kth",
         "PPO with seed 003's kth reward on the task itself (100 clean laps, the harness's 40,000,000 agent-steps), "
-        "seed 003 Table 4.1's 10 seeds; one run at a time beside other jobs, about 50 minutes a run: the seeds "
+        "seed 003 Table 4.1's 10 seeds; one run at a time beside other jobs, 51 and 92 minutes a run: the seeds "
         "that finished before the session ended (re-running the command adds the rest; no finding rests on it)",
     ),
     "race-sb3-offpolicy": (

@@ -381,16 +381,8 @@ class RaceSimulation:
             self.states.write_velocities(new_state)
             for space in self.spaces:
                 space.step(dt)
-            if not any(log.contacts for log in self.contacts):
-                continue
-            touched = self._handle_contacts(new_state)
-            if touched.any():
-                contact_now |= touched
-                newly_dead = self._apply_crash_rule(touched) & self.alive
-                if newly_dead.any():
-                    crashed_now |= newly_dead
-                    self._retire(newly_dead)
-                    parked = ~self.alive
+            if self._book_contacts(new_state, contact_now, crashed_now):
+                parked = ~self.alive
         self.crashed |= crashed_now
         self.steps += 1
         self.race_steps += 1
@@ -426,15 +418,7 @@ class RaceSimulation:
             self.states.write_velocities(new_state)
             for space in self.spaces:
                 space.step(dt)
-            if not any(log.contacts for log in self.contacts):
-                continue
-            touched = self._handle_contacts(new_state)
-            if touched.any():
-                contact_now |= touched
-                newly_dead = self._apply_crash_rule(touched) & self.alive
-                if newly_dead.any():
-                    crashed_now |= newly_dead
-                    self._retire(newly_dead)
+            self._book_contacts(new_state, contact_now, crashed_now)
         self.gear = gear_out if gear_in is None else gear_in
         self.crashed |= crashed_now
         self.steps += 1
@@ -508,6 +492,23 @@ class RaceSimulation:
         for index in np.flatnonzero(self.alive).tolist():
             self.bodies[index].angle = float(heading[index])
         return velocity
+
+    def _book_contacts(self, velocities: np.ndarray, contact_now: np.ndarray, crashed_now: np.ndarray) -> bool:
+        """After a physics sub-step: mark the cars that touched something in ``contact_now``,
+        apply the crash rule and retire (and mark in ``crashed_now``) the cars it ends; whether
+        any car was retired. ``velocities``: those set before the sub-step."""
+        if not any(log.contacts for log in self.contacts):
+            return False
+        touched = self._handle_contacts(velocities)
+        if not touched.any():
+            return False
+        contact_now |= touched
+        newly_dead = self._apply_crash_rule(touched) & self.alive
+        if not newly_dead.any():
+            return False
+        crashed_now |= newly_dead
+        self._retire(newly_dead)
+        return True
 
     def _handle_contacts(self, velocities: np.ndarray) -> np.ndarray:
         """Mark the cars that touched something in the last physics step; add damage.

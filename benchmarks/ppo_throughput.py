@@ -118,34 +118,11 @@ class TrivialEnv(ParallelEnv):
         )
 
 
-class TrivialVecEnv(VecEnv):
-    """``num_envs`` slots of the given spaces as preallocated arrays: constant observations,
-    reward 0, every slot truncated together at ``max_steps`` (with ``terminal_observation``)."""
-
-    def __init__(self, num_envs: int, observation_space: spaces.Space, action_space: spaces.Space, max_steps: int):
-        super().__init__(num_envs, observation_space, action_space)
-        self.max_steps = max_steps
-        self._obs = np.full((num_envs, *observation_space.shape), 0.5, dtype=observation_space.dtype)
-        self._rewards = np.zeros(num_envs, dtype=np.float32)
-        self._running = np.zeros(num_envs, dtype=bool)
-        self._ending = np.ones(num_envs, dtype=bool)
-        self._empty = [{} for _ in range(num_envs)]
-        self.t = 0
-
-    def reset(self):
-        self.t = 0
-        return self._obs.copy()
+class ArrayVecEnv(VecEnv):
+    """The VecEnv methods that a VecEnv of plain arrays, with no env behind it, answers alike."""
 
     def step_async(self, actions):
         pass
-
-    def step_wait(self):
-        self.t += 1
-        if self.t < self.max_steps:
-            return self._obs.copy(), self._rewards.copy(), self._running.copy(), list(self._empty)
-        self.t = 0
-        infos = [{"terminal_observation": self._obs[0].copy(), "TimeLimit.truncated": True} for _ in range(self.num_envs)]
-        return self._obs.copy(), self._rewards.copy(), self._ending.copy(), infos
 
     def close(self):
         pass
@@ -163,6 +140,33 @@ class TrivialVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None):
         return [False] * self.num_envs
+
+
+class TrivialVecEnv(ArrayVecEnv):
+    """``num_envs`` slots of the given spaces as preallocated arrays: constant observations,
+    reward 0, every slot truncated together at ``max_steps`` (with ``terminal_observation``)."""
+
+    def __init__(self, num_envs: int, observation_space: spaces.Space, action_space: spaces.Space, max_steps: int):
+        super().__init__(num_envs, observation_space, action_space)
+        self.max_steps = max_steps
+        self._obs = np.full((num_envs, *observation_space.shape), 0.5, dtype=observation_space.dtype)
+        self._rewards = np.zeros(num_envs, dtype=np.float32)
+        self._running = np.zeros(num_envs, dtype=bool)
+        self._ending = np.ones(num_envs, dtype=bool)
+        self._empty = [{} for _ in range(num_envs)]
+        self.t = 0
+
+    def reset(self):
+        self.t = 0
+        return self._obs.copy()
+
+    def step_wait(self):
+        self.t += 1
+        if self.t < self.max_steps:
+            return self._obs.copy(), self._rewards.copy(), self._running.copy(), list(self._empty)
+        self.t = 0
+        infos = [{"terminal_observation": self._obs[0].copy(), "TimeLimit.truncated": True} for _ in range(self.num_envs)]
+        return self._obs.copy(), self._rewards.copy(), self._ending.copy(), infos
 
 
 class RecordingVecEnv(VecEnvWrapper):
@@ -185,7 +189,7 @@ class RecordingVecEnv(VecEnvWrapper):
         return obs, rewards, dones, infos
 
 
-class ReplayVecEnv(VecEnv):
+class ReplayVecEnv(ArrayVecEnv):
     """A recorded run's outputs (observations, rewards, dones, infos, live masks), step after
     step and round again, whatever the actions: PPO's cost on the race's data with an env that
     costs nothing (the bound on what a faster env could give)."""
@@ -199,31 +203,11 @@ class ReplayVecEnv(VecEnv):
         self.step_live = np.ones(self.num_envs, dtype=bool)
         return self._first.copy()
 
-    def step_async(self, actions):
-        pass
-
     def step_wait(self):
         obs, rewards, dones, infos, live = self._steps[self._next]
         self._next = (self._next + 1) % len(self._steps)
         self.step_live = live
         return obs.copy(), rewards.copy(), dones.copy(), [dict(info) for info in infos]
-
-    def close(self):
-        pass
-
-    def get_attr(self, attr_name, indices=None):
-        if attr_name == "render_mode":
-            return [None] * self.num_envs
-        raise AttributeError(attr_name)
-
-    def set_attr(self, attr_name, value, indices=None):
-        raise AttributeError(attr_name)
-
-    def env_method(self, method_name, *args, indices=None, **kwargs):
-        raise AttributeError(method_name)
-
-    def env_is_wrapped(self, wrapper_class, indices=None):
-        return [False] * self.num_envs
 
 
 def record_race(config, rollouts: int) -> RecordingVecEnv:

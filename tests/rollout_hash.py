@@ -36,3 +36,21 @@ def seeded_rollout_digest(env, seed: int, steps: int, choose_actions, reset_opti
         digest.update(env.state().tobytes())
     env.close()
     return digest.hexdigest()
+
+
+def policy_rollout_digest(env, policy, seed: int, steps: int) -> str:
+    """SHA-256 of every step (:func:`hash_step`) and the global state after it, of ``steps`` steps of
+    ``env`` driven by ``policy`` (``{agent: observation} -> {agent: action}``, with ``reset()``) from
+    ``reset(seed=seed)``; whenever the episode ends both are reset, the env without a seed."""
+    digest = hashlib.sha256()
+    observations, _ = env.reset(seed=seed)
+    policy.reset()
+    for _ in range(steps):
+        if not env.agents:
+            observations, _ = env.reset()
+            policy.reset()
+        results = env.step(policy({agent: observations[agent] for agent in env.agents}))
+        observations = results[0]
+        hash_step(digest, *results)
+        digest.update(env.state().tobytes())
+    return digest.hexdigest()

@@ -1,7 +1,5 @@
 """Same seed, same trajectory: bit for bit, across resets and processes."""
 
-import hashlib
-
 import numpy as np
 import pytest
 
@@ -9,7 +7,7 @@ from baselines.bbr.phototaxis import PhototaxisBBR
 from robo_arena import phototaxis_v0
 from robo_arena.sim import compiled
 from tests.env_suite import assert_reset_with_seed_restores_the_start, rollout_digests_in_another_process
-from tests.rollout_hash import hash_step, seeded_rollout_digest
+from tests.rollout_hash import policy_rollout_digest, seeded_rollout_digest
 
 ROLLOUT_CONFIGS = {
     "angle": dict(n_robots=4, action_type="angle", reward="progress", max_steps=80),
@@ -41,19 +39,7 @@ def bbr_rollout_digest(n_robots: int, seed: int = 5, steps: int = 1000) -> str:
     """SHA-256 of every step and state of the BBR driving ``n_robots`` robots with the default
     arguments over many runs (the robots reach the light, new layouts are drawn)."""
     env = phototaxis_v0.parallel_env(n_robots=n_robots)
-    policy = PhototaxisBBR.for_env(env)
-    digest = hashlib.sha256()
-    observations, _ = env.reset(seed=seed)
-    policy.reset()
-    for _ in range(steps):
-        if not env.agents:
-            observations, _ = env.reset()
-            policy.reset()
-        results = env.step(policy({agent: observations[agent] for agent in env.agents}))
-        observations = results[0]
-        hash_step(digest, *results)
-        digest.update(env.state().tobytes())
-    return digest.hexdigest()
+    return policy_rollout_digest(env, PhototaxisBBR.for_env(env), seed, steps)
 
 
 def _random_actions(env, action_rng) -> dict:

@@ -11,9 +11,18 @@ import pytest
 from robo_arena import race_v0
 from robo_arena.envs.race import damage
 from robo_arena.envs.race.car_dynamics import CarSpec
-from robo_arena.envs.race.damage import (barrier_damage, car_collision_impulse, car_damage, front_factor,
-                                         moves_into, point_velocity, torcs_damage, wall_normal)
+from robo_arena.envs.race.damage import (
+    barrier_damage,
+    car_collision_impulse,
+    car_damage,
+    front_factor,
+    moves_into,
+    point_velocity,
+    torcs_damage,
+    wall_normal,
+)
 from robo_arena.sim.world import ROBOT, WALL, Contact
+from tests.race_placing import place_car
 
 # the walls' body: a shape holds its body weakly, so the tests keep it alive here
 STATIC_BODY = pymunk.Body(body_type=pymunk.Body.STATIC)
@@ -140,18 +149,6 @@ def test_a_car_car_hit_charges_each_car_at_its_contact_point():
 
 
 # ------------------------------------------------------------------------ in a race
-def _place(env, index, s, lateral=0.0, heading_offset=0.0, speed=0.0):
-    sim = env.sim
-    point, heading = sim.track.point_at(np.array([s]))
-    normal = np.array([-math.sin(heading[0]), math.cos(heading[0])])
-    body = sim.bodies[index]
-    body.position = tuple(point[0] + lateral * normal)
-    body.angle = float(heading[0]) + heading_offset
-    body.velocity = (speed * math.cos(body.angle), speed * math.sin(body.angle))
-    sim._read_state()
-    sim.track_index = sim.track.project(sim.position).index
-
-
 def _env(damage_model, n_cars):
     env = race_v0.parallel_env(n_cars=n_cars, track="a_speedway", crash="damage", damage_model=damage_model,
                                max_laps=1)
@@ -164,8 +161,8 @@ def test_a_head_on_hit_costs_torcs_impulse():
     closing speed of 20 m/s costs each int(0.1 x 1.5 x 3417.8) = 512 (within 1 %: the speed the
     cars lose coasting in the sub-step, and where on the noses the contact points lie)."""
     env = _env("torcs", 2)
-    _place(env, 0, 100.0, speed=10.0)
-    _place(env, 1, 104.6, heading_offset=math.pi, speed=10.0)
+    place_car(env, 0, 100.0, speed=10.0)
+    place_car(env, 1, 104.6, heading_offset=math.pi, speed=10.0)
     expected = int(0.1 * 1.5 * car_collision_impulse(20.0, 2.25, 2.25, 1 / 1200, 1 / 1200, 1 / MOMENT,
                                                      1 / MOMENT, 0.01))
     assert CarSpec().moment == pytest.approx(MOMENT) and expected == 512
@@ -183,7 +180,7 @@ def test_riding_a_curved_wall_costs_nothing_per_step(damage_model, free):
     straight, so the wall carries all of the 18 m/s^2 that hold it in the curve: in contact at
     every step for 25 steps; under "torcs" not one point, under "impulse" hundreds a step."""
     env = _env(damage_model, 1)
-    _place(env, 0, 265.0, lateral=-11.40, speed=45.0)
+    place_car(env, 0, 265.0, lateral=-11.40, speed=45.0)
     sim, charges = env.sim, []
     for _ in range(25):
         before = float(sim.damage[0])
@@ -209,8 +206,8 @@ def test_the_rule_reads_the_velocities_set_before_the_sub_step(monkeypatch):
 
     monkeypatch.setattr("robo_arena.envs.race.simulation.torcs_damage", spy)
     env = _env("torcs", 2)
-    _place(env, 0, 100.0, speed=10.0)
-    _place(env, 1, 104.6, heading_offset=math.pi, speed=10.0)
+    place_car(env, 0, 100.0, speed=10.0)
+    place_car(env, 1, 104.6, heading_offset=math.pi, speed=10.0)
     env.sim.step(np.repeat(COAST, 2, axis=0))
     speeds = np.hypot(seen[0][:, 0], seen[0][:, 1])
     assert speeds == pytest.approx([10.0, 10.0], rel=0.01)

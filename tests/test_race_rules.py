@@ -6,28 +6,17 @@ import numpy as np
 import pytest
 
 from robo_arena import race_v0
+from tests.race_placing import place_car
 
 COAST = np.array([0.0, 0.0, 0.0])
-
-
-def _place(env, index, s, lateral=0.0, heading_offset=0.0, speed=0.0):
-    sim = env.sim
-    point, heading = sim.track.point_at(np.array([s]))
-    normal = np.array([-math.sin(heading[0]), math.cos(heading[0])])
-    body = sim.bodies[index]
-    body.position = tuple(point[0] + lateral * normal)
-    body.angle = float(heading[0]) + heading_offset
-    body.velocity = (speed * math.cos(body.angle), speed * math.sin(body.angle))
-    sim._read_state()
-    sim.track_index = sim.track.project(sim.position).index
 
 
 @pytest.mark.parametrize("car_collisions", [True, False])
 def test_rear_end_collision_destroys_both_cars_only_when_cars_collide(car_collisions):
     env = race_v0.parallel_env(n_cars=2, car_collisions=car_collisions)
     env.reset(seed=0)
-    _place(env, 0, 30.0)  # parked on the main straight
-    _place(env, 1, 10.0, speed=20.0)  # closing in from behind on the same line
+    place_car(env, 0, 30.0)  # parked on the main straight
+    place_car(env, 1, 10.0, speed=20.0)  # closing in from behind on the same line
     for _ in range(40):
         if not env.agents:
             break
@@ -42,14 +31,14 @@ def test_rear_end_collision_destroys_both_cars_only_when_cars_collide(car_collis
 def test_damage_mode_accumulates_and_removes_at_max_damage():
     env = race_v0.parallel_env(n_cars=1, crash="damage", max_damage=1500.0)
     env.reset(seed=0)
-    _place(env, 0, 10.0, heading_offset=math.pi / 2, speed=12.0)  # into the left wall
+    place_car(env, 0, 10.0, heading_offset=math.pi / 2, speed=12.0)  # into the left wall
     for _ in range(10):
         env.step({"car_0": COAST})
     first_hit = env.sim.damage[0]
     assert 0 < first_hit < 1500 and not env.sim.crashed[0]
     assert "car_0" in env.agents
     for _ in range(50):  # hit it again, harder, until the car is removed
-        _place(env, 0, 10.0, heading_offset=math.pi / 2, speed=25.0)
+        place_car(env, 0, 10.0, heading_offset=math.pi / 2, speed=25.0)
         for _ in range(6):
             _, _, terminations, _, infos = env.step({"car_0": COAST})
             if terminations["car_0"]:
@@ -76,13 +65,13 @@ def test_progress_reward_is_metres_along_the_track():
 def test_kth_reward_values():
     env = race_v0.parallel_env(n_cars=1, reward="kth", kth_ratio=0.1)
     env.reset(seed=0)
-    _place(env, 0, 20.0)
+    place_car(env, 0, 20.0)
     _, rewards, *_ = env.step({"car_0": COAST})
     assert rewards["car_0"] == 1.0  # on the axis: 5 m - 0.95 m from the walls
-    _place(env, 0, 20.0, lateral=3.0)  # 1.05 m gap to the left wall
+    place_car(env, 0, 20.0, lateral=3.0)  # 1.05 m gap to the left wall
     _, rewards, *_ = env.step({"car_0": COAST})
     assert rewards["car_0"] == pytest.approx(-0.5)
-    _place(env, 0, 20.0, heading_offset=math.pi / 2, speed=10.0)
+    place_car(env, 0, 20.0, heading_offset=math.pi / 2, speed=10.0)
     while env.agents:
         _, rewards, terminations, _, _ = env.step({"car_0": COAST})
     assert terminations["car_0"] and rewards["car_0"] == pytest.approx(-10.0)
@@ -91,7 +80,7 @@ def test_kth_reward_values():
 def test_progress_reward_crash_penalty():
     env = race_v0.parallel_env(n_cars=1, crash_penalty=10.0)
     env.reset(seed=0)
-    _place(env, 0, 20.0, heading_offset=math.pi / 2, speed=10.0)
+    place_car(env, 0, 20.0, heading_offset=math.pi / 2, speed=10.0)
     while env.agents:
         _, rewards, terminations, _, infos = env.step({"car_0": COAST})
     assert terminations["car_0"] and infos["car_0"]["crashed"]

@@ -1,7 +1,5 @@
 """Same seed, same trajectory: bit for bit, across resets and processes."""
 
-import hashlib
-
 import numpy as np
 import pytest
 
@@ -9,7 +7,7 @@ from baselines.bbr.rover import RoverBBR
 from robo_arena import rover_v0
 from robo_arena.sim import compiled
 from tests.env_suite import assert_reset_with_seed_restores_the_start, rollout_digests_in_another_process
-from tests.rollout_hash import hash_step, seeded_rollout_digest
+from tests.rollout_hash import policy_rollout_digest, seeded_rollout_digest
 
 ROLLOUT_CONFIG = dict(n_rovers=4, sensors="all8", reward="progress", max_seconds=6.0)
 # The digests of these rollouts as the environment gave them before its step was compiled (numpy
@@ -37,19 +35,7 @@ def bbr_rollout_digest(n_rovers: int, seed: int = 5, steps: int = 1200) -> str:
     arguments (fitness reward, boxes, 60 s episodes) over several episodes: the rovers follow the
     line, go round the boxes and reach the zone."""
     env = rover_v0.parallel_env(n_rovers=n_rovers)
-    policy = RoverBBR.for_env(env)
-    digest = hashlib.sha256()
-    observations, _ = env.reset(seed=seed)
-    policy.reset()
-    for _ in range(steps):
-        if not env.agents:
-            observations, _ = env.reset()
-            policy.reset()
-        results = env.step(policy({agent: observations[agent] for agent in env.agents}))
-        observations = results[0]
-        hash_step(digest, *results)
-        digest.update(env.state().tobytes())
-    return digest.hexdigest()
+    return policy_rollout_digest(env, RoverBBR.for_env(env), seed, steps)
 
 
 def _wobbly_actions(env, action_rng) -> dict:

@@ -134,3 +134,15 @@ def test_a_grid_record_of_v1_carries_table4_and_fits_the_schema():
     assert result["solved"] and result["cost"] == 0  # the first evaluation finished
     bad = {**result, "race": {**race, "best_damage": -1.0}}
     assert "best_damage" in record_problem(bad)
+
+
+def test_the_report_says_its_table4_figures_are_the_final_populations(tmp_path):
+    """A v1 record's Table 4 figures are its final population's, and the report's table says so;
+    a v0 record's are the best car of the whole run."""
+    from robo_arena.bench.report import _race_table
+
+    race = {"finishers": 2, "best_time_s": 61.0, "best_distance_left_m": 0.0, "best_damage": 0.0}
+    v1 = _race_table([{"method": "bbr", "race": {**race, "population": 80}}])
+    v0 = _race_table([{"method": "bbr", "race": race}])
+    assert "final population (its last 80 cars" in v1[0]
+    assert v0[0] == "Seed 000 Table 4's figures (median over runs of the best car of each run):"

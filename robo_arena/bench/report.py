@@ -158,7 +158,8 @@ def _pairwise_table(summaries) -> list[str]:
 
 def _race_table(task_results: list[dict]) -> list[str]:
     """Seed 000 Table 4's columns, per method: mean over runs of the finishers, and the median of
-    the best car's time, distance left and damage."""
+    the best car's time, distance left and damage (of the final population's cars for a record
+    that has one: race-cars-per-race-v1's)."""
     import numpy as np
 
     by_method = defaultdict(list)
@@ -172,8 +173,16 @@ def _race_table(task_results: list[dict]) -> list[str]:
         values = [v for v in values if v is not None]
         return f"{np.median(values):,.1f}" if values else "NA"
 
+    populations = {r.get("population") for races in by_method.values() for r in races}
+    if populations == {None}:
+        whose = "the best car of each run"
+    elif None in populations:
+        whose = "the best car of each run, or of its final population where the run judges one"
+    else:
+        sizes = ", ".join(f"{size:,}" for size in sorted(populations))
+        whose = f"the best car of each run's final population (its last {sizes} cars; finishers counted among them)"
     lines = [
-        "Seed 000 Table 4's figures (median over runs of the best car of each run):", "",
+        f"Seed 000 Table 4's figures (median over runs of {whose}):", "",
         "| method | runs | finishers (mean) | best time (s) | distance left (m) | damage |", "|---|---|---|---|---|---|",
     ]
     for method, races in sorted(by_method.items()):

@@ -54,6 +54,16 @@ def seed003_cars_per_generation(data: Data, figure: Path) -> Measurement:
     return compare_costs(data, "race-clean-laps-v0", "ga-seed003", "ga-seed003-c5", figure, "cars destroyed")
 
 
+def seed003_ga_vs_ppo_v1(data: Data, figure: Path) -> Measurement:
+    return compare_costs(data, "race-clean-laps-v1", "ga-seed003-paper", "ppo-kth", figure, "cars charged",
+                         spread=True, worse_folder="race-clean-laps-v1-ppo-kth")
+
+
+def seed003_cars_per_generation_v1(data: Data, figure: Path) -> Measurement:
+    return compare_costs(data, "race-clean-laps-v1", "ga-seed003-paper", "ga-seed003-paper-c5", figure,
+                         "cars charged")
+
+
 CARS_PER_RACE_METHODS = {1: "rankga-seed000-k1", 2: "rankga-seed000-k2", 4: "rankga-seed000-k4",
                          8: "rankga-seed000", 16: "rankga-seed000-k16"}
 
@@ -423,6 +433,16 @@ SEED003_DIFFERS = (
     "target: one clean lap, not 100",
     "budget: 1,000,000 agent-steps a run, where seed 003 ran each method until 100 clean laps",
 )
+# race-clean-laps-v1 is seed 003's task as the paper sets it (kinematic car, 7 raw lasers, its actions,
+# 100 clean laps, its GA's operators), but on a circuit of ours: the paper gives no dimensions.
+SEED003_V1_DIFFERS = (
+    "track: our reconstruction of seed 003's circuit (its dimensions ours, the paper gives none), on which "
+    "1 of 200 random networks already drives 2 clean laps (docs/tasks/race-clean-laps-v1.md)",
+)
+SEED003_V1_PPO_DIFFERS = SEED003_V1_DIFFERS + (
+    "PPO: SB3's with PPO_DEFAULTS[\"race_v0\"] (2 x 8 cars, 256-step rollouts, 2 x 64 tanh networks), not "
+    "ML-Agents' PPO, whose settings seed 003 does not give",
+)
 HUNT_BUDGET = "budget: 120,000 agent-steps (300 training epochs), not seed 004's 500 generations of 100"
 SEED001_BUDGET = "budget: 300,000 agent-steps, about 50 of seed 001's 200 generations"
 
@@ -434,6 +454,13 @@ FINDINGS: tuple[Finding, ...] = (
     Finding("seed003-cars-per-generation", "seed 003", "10 cars a generation beat 5",
             "GA 3005 cars with 10 cars a generation, 10,851 with 5", ("race-clean-laps-v0",),
             seed003_cars_per_generation, differs=SEED003_DIFFERS, evolved_claim=True),
+    Finding("seed003-ga-vs-ppo-v1", "seed 003", "GA needs fewer crashed cars than PPO (the reconstructed task)",
+            "GA 3005 cars (10 runs, 819-6559), PPO 3763 (2934-7054), on their track, 100 clean laps",
+            ("race-clean-laps-v1", "race-clean-laps-v1-ppo-kth"),
+            seed003_ga_vs_ppo_v1, differs=SEED003_V1_PPO_DIFFERS, evolved_claim=True),
+    Finding("seed003-cars-per-generation-v1", "seed 003", "10 cars a generation beat 5 (the reconstructed task)",
+            "GA 3005 cars with 10 cars a generation, 10,851 with 5", ("race-clean-laps-v1",),
+            seed003_cars_per_generation_v1, differs=SEED003_V1_DIFFERS, evolved_claim=True),
     Finding("seed000-cars-per-race", "seed 000", "finishing collapses as cars per race rise from 1 to 16",
             "Table 4: with 1, 2, 4 cars per race the best car finished (8, 10, 4 solutions); with 8 and 16 "
             "none did (1.465 km and 1.612 km left)", ("race-cars-per-race-v0",),

@@ -17,6 +17,11 @@ v0 preset's fitness), ``+elite`` (the two parents race again, unmutated), ``+cro
 (a fresh crossover for every child), ``+uniform11`` (mutation draws U(-1, 1)), ``+fixed-p``
 (p = 0.05 throughout), ``+literal-compare`` (the pseudocode's ``p < RandomFloat``: replace
 with probability 1 - p), ``+bias`` (bias units in every layer).
+
+``ga-seed003-paper-c5`` is not an ablation but the paper's other setting: 5 cars a generation
+(§3.3 "5 or 10 cars", Table 4.2's second column), everything else as ``ga-seed003-paper``. The
+task's budget is one of cars (its generations x its 10 cars a generation: 20,000 on
+race-clean-laps-v1), so a 5-car run may race twice the generations.
 """
 
 from __future__ import annotations
@@ -56,12 +61,18 @@ ABLATIONS = {
 }
 
 
+# The paper's own other settings (not deviations from it): §3.3's "5 or 10 cars" a generation.
+PAPER_C5 = replace(PAPER, name=f"{PAPER.name}-c5", ga=replace(PAPER.ga, cars=5))
+SETTINGS = {PAPER.name: PAPER, PAPER_C5.name: PAPER_C5}
+
+
 def setup_of(name: str) -> PaperSetup:
-    """The :class:`PaperSetup` of ``ga-seed003-paper`` or one of its :data:`ABLATIONS`."""
-    if name == PAPER.name:
-        return PAPER
+    """The :class:`PaperSetup` of ``ga-seed003-paper``, ``ga-seed003-paper-c5`` or one of the
+    :data:`ABLATIONS`."""
+    if name in SETTINGS:
+        return SETTINGS[name]
     if name not in ABLATIONS:
-        raise ValueError(f"unknown variant {name!r}; known: {[PAPER.name, *ABLATIONS]}")
+        raise ValueError(f"unknown variant {name!r}; known: {[*SETTINGS, *ABLATIONS]}")
     change = dict(ABLATIONS[name][1])
     ga = replace(PAPER.ga, **change.pop("ga", {}))
     return replace(PAPER, name=name, ga=ga, **change)
@@ -86,7 +97,7 @@ class PaperGAMethod:
         rng = np.random.default_rng(seed)
         algorithm = KthGA(network.n_params, rng, setup.ga)
         env = monitor.make_env(n_cars=setup.ga.cars, action_type="thresholds")
-        generations = task.extra.get("generations")  # the task's budget in generations, if it has one
+        generations = generations_of(task, setup.ga.cars)
         while generations is None or algorithm.generation < generations:  # or the monitor stops it
             genomes = algorithm.ask()
             survival, distance, laps = race_generation(env, network, genomes, int(rng.integers(2**31)))
@@ -95,6 +106,16 @@ class PaperGAMethod:
                 algorithm.tell(survival, tiebreak=distance, laps=laps)
             else:
                 algorithm.tell(distance, tiebreak=survival, laps=laps)
+
+
+def generations_of(task, cars: int) -> int | None:
+    """The generations of ``cars`` cars that the task's budget allows, or None if the task has no
+    budget in generations: its budget in cars (``task.extra["generations"]`` x the task's cars a
+    generation) over ``cars``, so 5 cars a generation race twice the generations of 10."""
+    generations = task.extra.get("generations")
+    if generations is None:
+        return None
+    return generations * int(task.env_kwargs.get("n_cars", cars)) // cars
 
 
 def race_generation(env, network, genomes: np.ndarray, seed: int):
@@ -129,6 +150,11 @@ def race_generation(env, network, genomes: np.ndarray, seed: int):
 
 def ga_seed003_paper() -> PaperGAMethod:
     return PaperGAMethod(PAPER)
+
+
+def ga_seed003_paper_c5() -> PaperGAMethod:
+    """ga-seed003-paper with 5 cars a generation (the paper's other setting, Table 4.2)."""
+    return PaperGAMethod(PAPER_C5)
 
 
 def _variant(name: str):

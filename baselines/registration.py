@@ -67,6 +67,8 @@ METHODS = {
                   "Salimans et al. 2017's OpenAI-ES on the task's GA controller"),
     "ga-seed003-paper": ("baselines.ga_seed003_paper:ga_seed003_paper", RACE,
                          "seed 003's GA as its text describes it (survival, one child x 10, U(0, 1) mutation)"),
+    "ga-seed003-paper-c5": ("baselines.ga_seed003_paper:ga_seed003_paper_c5", RACE,
+                            "ga-seed003-paper with 5 cars a generation (the paper's other setting)"),
     **{
         name: (f"baselines.ga_seed003_paper:ga_seed003_paper_{name.split('+')[1].replace('-', '_')}", RACE,
                f"ga-seed003-paper with one deviation: {what}")

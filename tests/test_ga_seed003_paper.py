@@ -187,3 +187,22 @@ def test_the_run_ends_censored_after_the_tasks_generations():
     method.train(short, monitor, 2)  # returns by itself: seed 2 laps in none of its first 3 generations
     record = monitor.summary()
     assert len(method.history) == 3 and not record["solved"] and record["attempts"] == 30
+
+
+def test_the_five_car_setting_differs_only_in_cars_and_keeps_the_budget_in_cars():
+    """ga-seed003-paper-c5 is the paper's other setting (5 cars a generation), not an ablation: only
+    the car count differs, and the task's budget of 20,000 cars allows it 4,000 generations."""
+    import dataclasses
+
+    base, five = paper.setup_of("ga-seed003-paper"), paper.setup_of("ga-seed003-paper-c5")
+    assert five.ga == dataclasses.replace(base.ga, cars=5) and (five.fitness, five.bias) == (base.fitness, base.bias)
+    assert make_method("ga-seed003-paper-c5").name == "ga-seed003-paper-c5"
+    task = get_task("race-clean-laps-v1")
+    assert paper.generations_of(task, 10) == 2_000 and paper.generations_of(task, 5) == 4_000
+    short = dataclasses.replace(task, extra={**task.extra, "generations": 3})  # 30 cars
+    monitor = LearningCostMonitor(short)
+    method = paper.ga_seed003_paper_c5()
+    method.train(short, monitor, 2)
+    record = monitor.summary()
+    assert len(method.history) == 6 and all(len(h["survival"]) == 5 for h in method.history)
+    assert not record["solved"] and record["attempts"] == 30

@@ -285,13 +285,18 @@ def survival_plot(groups: dict[str, list[dict]], xlabel: str, title: str, path: 
 
 
 def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path, label: str,
-                  spread: bool = False) -> Measurement:
+                  spread: bool = False, worse_folder: str | None = None) -> Measurement:
     """Claim: ``better`` costs less than ``worse`` to reach the task's target. A run that never
     reached it has a censored cost, so the claim is judged by the log-rank test of the two
-    Kaplan-Meier curves of cost to success; Fisher's exact test of the success counts beside."""
-    a, b = data.grid(folder, better), data.grid(folder, worse)
+    Kaplan-Meier curves of cost to success; Fisher's exact test of the success counts beside.
+    ``worse_folder``: where ``worse``'s runs are, if not in ``folder`` (the same task's grid)."""
+    worse_folder = worse_folder or folder
+    a, b = data.grid(folder, better), data.grid(worse_folder, worse)
     if not a or not b:
-        return not_run(f"no runs of {better if not a else worse} in results/published/{folder}/")
+        missing, where = (better, folder) if not a else (worse, worse_folder)
+        return not_run(f"no runs of {missing} in results/published/{where}/")
+    if {r["task"] for r in a} != {r["task"] for r in b}:
+        raise ValueError(f"{better} and {worse} ran other tasks: {sorted({r['task'] for r in a + b})}")
     cost_a, cost_b = [r["cost"] for r in a], [r["cost"] for r in b]
     flags_a, flags_b = [bool(r["solved"]) for r in a], [bool(r["solved"]) for r in b]
     solved_a, solved_b = sum(flags_a), sum(flags_b)

@@ -454,6 +454,7 @@ def _markdown(result: dict) -> str:
         "the waiting rows, but they change what PPO learns for a seed, so the `ppo` method keeps its",
         "published layout.",
         "",
+        *(ppo_env_budget(result["rates"]) + [""] if ppo_env_budget(result["rates"]) else []),
         "## Compiled kernels",
         "",
         "The per-car numeric work of the race step (rays over the culling table, the tyre model, the",
@@ -466,6 +467,26 @@ def _markdown(result: dict) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def ppo_env_budget(rates: dict) -> list[str]:
+    """What the PPO figures say of the env's cost (empty without the race, replay and trivial
+    figures): CPU microseconds per live agent-step of the ``ppo`` path, of its replay (PPO's own
+    work on the race's rows, waiting rows included) and of the trivial env, the env and adapter's
+    share (race - replay), and the most they may cost for 0.8 of the trivial env."""
+    race, replay, trivial = (rates.get(PPO_FIGURES[key]) for key in ("race", "replay", "trivial"))
+    if not (race and replay and trivial):
+        return []
+    us = {name: 1e6 / rate for name, rate in (("race", race), ("replay", replay), ("trivial", trivial))}
+    allowed = 1e6 / (0.8 * trivial) - us["replay"]
+    return [
+        f"Per live agent-step (CPU): the `ppo` path {us['race']:.0f} us, its replay {us['replay']:.0f} us, the trivial "
+        f"env {us['trivial']:.0f} us; so race_v0's step and the adapter cost {us['race'] - us['replay']:.0f} us a live "
+        f"agent-step, and 0.8 of the trivial env leaves them at most {allowed:.0f} us "
+        f"({(us['race'] - us['replay']) / allowed:.1f} times less than now)." if allowed > 0 else
+        f"Per live agent-step (CPU): the `ppo` path {us['race']:.0f} us, its replay {us['replay']:.0f} us, the trivial "
+        f"env {us['trivial']:.0f} us: even an env that cost nothing would stay below 0.8 of the trivial env.",
+    ]
 
 
 def _rate(rate: float) -> str:
@@ -522,6 +543,8 @@ def main() -> None:
         goals.append({"figure": figure, "rate": rate, "peer": peer, "peer_rate": peer_rate, "ratio": ratio, "goal": target})
         shown = "peer missing" if ratio is None else f"x{ratio:.2f}"
         print(f"{figure:42s} {_rate(rate):>12s}   vs {peer:42s} {shown}" + ("" if target is None else f"   (goal x{target:g})"))
+    for line in ppo_env_budget(rates):
+        print(line)
     print("scaling ...", flush=True)
     scaling = _scaling(args.quick, steps)
     for row in scaling:

@@ -145,26 +145,34 @@ class ESHuntMethod(hm.HuntGAMethod):
 class ESKthMethod:
     """``ga-seed003-paper``'s races with an ES: samples race 10 at a time on race-clean-laps-v1
     (the bias-free 7-64-64-2 network, ``thresholds`` actions) and score their survival, the
-    control steps each stayed on the track (race distance breaks ties: :data:`TIEBREAK_METRES_PER_STEP`)."""
+    control steps each stayed on the track (race distance breaks ties: :data:`TIEBREAK_METRES_PER_STEP`).
+    Like the GA, a run ends (censored) once it has raced the task's budget in cars (20,000 on
+    race-clean-laps-v1) without the monitor stopping it."""
 
     def __init__(self, name: str, algorithm):
         self.name = name
         self.make_algorithm = algorithm
 
     def train(self, task, monitor, seed: int):
-        from baselines.ga_seed003_paper import PAPER, PaperGAMethod, race_generation
+        from baselines.ga_seed003_paper import PAPER, PaperGAMethod, generations_of, race_generation
 
         network = PaperGAMethod(PAPER).network()
         rng = np.random.default_rng(seed)
         algorithm = self.make_algorithm(network.n_params, rng)
         cars = PAPER.ga.cars
+        generations = generations_of(task, cars)  # the task's budget in cars, as ga-seed003-paper's
+        car_budget = None if generations is None else generations * cars
         env = monitor.make_env(n_cars=cars, action_type="thresholds")
-        while True:  # until the monitor raises TrainingStopped
+        raced = 0
+        while True:  # until the monitor raises TrainingStopped, or the task's cars are raced
             genomes = algorithm.ask()
             fitness = np.zeros(len(genomes))
             for start in range(0, len(genomes), cars):
+                if car_budget is not None and raced >= car_budget:
+                    return  # censored where the GA is: the same cars, mid-generation if need be
                 survival, distance, _ = race_generation(env, network, genomes[start:start + cars],
                                                         int(rng.integers(2**31)))
+                raced += cars
                 fitness[start:start + cars] = survival + distance / TIEBREAK_METRES_PER_STEP
             algorithm.tell(fitness)
 

@@ -4,8 +4,8 @@ phototaxis_v0 share.
 * :func:`build_robot_space` builds the pymunk space of predator_prey_v0 and rover_v0: four wall
   segments just outside the ``width`` x ``height`` floor, every box as a static polygon, one round
   dynamic body per robot, a :class:`~robo_arena.sim.world.ContactLog` of robot-wall and
-  robot-robot contacts and the :class:`~robo_arena.sim.world.BodyStates` of the robots. The
-  shapes are added in that order, so a space built from the same arguments is the same
+  robot-robot contacts and the robots' body states
+  (:func:`~robo_arena.sim.fast_states.fast_body_states`). The shapes are added in that order, so a space built from the same arguments is the same
   solver state every time.
 * :func:`rectangle_clearance` is the distance from points to the nearest wall or box surface,
   which all three environments use to check start poses (phototaxis_v0 also for its layouts).
@@ -25,6 +25,7 @@ import numpy as np
 import pymunk
 
 from robo_arena.sim.drive import DiffDriveSpec
+from robo_arena.sim.fast_states import FastBodyStates, fast_body_states
 from robo_arena.sim.world import ROBOT, WALL, BodyStates, ContactLog, add_static_segments, make_space
 
 ROBOT_FILTER = pymunk.ShapeFilter(categories=ROBOT, mask=WALL | ROBOT)  # robots hit walls, boxes and robots
@@ -42,7 +43,7 @@ class RobotSpace:
     shapes: list[pymunk.Circle]
     body_index: dict[pymunk.Body, int]
     contacts: ContactLog
-    states: BodyStates
+    states: FastBodyStates | BodyStates
 
 
 def build_robot_space(
@@ -84,7 +85,7 @@ def build_robot_space(
         shapes.append(shape)
     body_index = {body: i for i, body in enumerate(bodies)}
     contacts = ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)])
-    return RobotSpace(space, bodies, shapes, body_index, contacts, BodyStates(space, len(bodies)))
+    return RobotSpace(space, bodies, shapes, body_index, contacts, fast_body_states([space], [len(bodies)]))
 
 
 def rectangle_clearance(points: np.ndarray, width: float, height: float, boxes: np.ndarray) -> np.ndarray:

@@ -182,6 +182,9 @@ class TeamPolicy:
             agents = [a for a in observations if a.startswith(prefix)]
             if not agents:
                 continue
+            if size == 1:  # a team of one (seed 004's 1 vs 1): its observation is the batch
+                actions[agents[0]] = controller.act(np.asarray(observations[agents[0]], dtype=np.float64)[None])[0]
+                continue
             batch = np.zeros((size, len(observations[agents[0]])))
             rows = [int(a[len(prefix):]) for a in agents]
             batch[rows] = [observations[a] for a in agents]

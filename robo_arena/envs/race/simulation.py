@@ -36,13 +36,13 @@ from robo_arena.envs.race import kernels, sensors
 from robo_arena.envs.race.car_dynamics import (
     GRAVITY, CarSpec, steer_yaw_gain, substep_from_state, substep_velocities,
 )
-from robo_arena.envs.race.car_states import car_states
 from robo_arena.envs.race.damage import torcs_damage
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.kinematic import KinematicCars, kinematic_turn_and_accel
 from robo_arena.envs.race.track_sensing import TrackSensing, track_sensing
 from robo_arena.envs.race.tracks import Track, TrackProjection, make_track
 from robo_arena.sim import compiled
+from robo_arena.sim.fast_states import fast_body_states
 from robo_arena.sim.parallel_env import record_simulation_call
 from robo_arena.sim.validation import check_int
 from robo_arena.sim.world import ROBOT, WALL, ContactLog, add_static_segments, make_space
@@ -300,7 +300,7 @@ class RaceSimulation:
         self.body_index = {body: i for i, body in enumerate(self.bodies)}
         geometry = config.damage_model == "torcs"  # its rules need each arbiter's normal and points
         self.contacts = [ContactLog(space, [(ROBOT, WALL), (ROBOT, ROBOT)], geometry) for space in self.spaces]
-        self.states = car_states(self.spaces, cars_per_space)  # rows in car order, space after space
+        self.states = fast_body_states(self.spaces, cars_per_space)  # rows in car order, space after space
 
     def _place_cars(self, rng: np.random.Generator, races: np.ndarray | None = None,
                     cars: np.ndarray | None = None) -> None:

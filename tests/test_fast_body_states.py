@@ -1,5 +1,6 @@
-"""CarStates reads and writes what BodyStates reads and writes, for one space and several, also
-after pickling; a space that gained a body is refused instead of overrun."""
+"""FastBodyStates reads and writes what BodyStates reads and writes, for one space and several
+(the race's spaces, a robot arena's), also after pickling; a space that gained a body is refused
+instead of overrun."""
 
 import pickle
 
@@ -7,7 +8,7 @@ import numpy as np
 import pymunk
 import pytest
 
-from robo_arena.envs.race.car_states import CarStates, car_states
+from robo_arena.sim.fast_states import FastBodyStates, fast_body_states
 from robo_arena.envs.race.config import RaceConfig
 from robo_arena.envs.race.simulation import RaceSimulation
 from robo_arena.sim.world import BodyStates
@@ -22,7 +23,7 @@ def _sim(n_races):
 @pytest.mark.parametrize("n_races", [1, 9])  # one space; three spaces of up to four races
 def test_reads_and_writes_are_those_of_body_states(n_races):
     sim = _sim(n_races)
-    assert isinstance(sim.states, CarStates)
+    assert isinstance(sim.states, FastBodyStates)
     reference = BodyStates(sim.spaces, [len(space.bodies) for space in sim.spaces])
     rng = np.random.default_rng(1)
     for _ in range(5):
@@ -54,10 +55,27 @@ def test_a_body_added_after_the_buffers_were_made_is_refused():
     bodies = [pymunk.Body(1.0, 1.0) for _ in range(2)]
     for body in bodies:
         space.add(body, pymunk.Circle(body, 0.5))
-    states = car_states([space], [2])
+    states = fast_body_states([space], [2])
     states.read()
     for _ in range(4):  # more than the buffer's free room
         extra = pymunk.Body(1.0, 1.0)
         space.add(extra, pymunk.Circle(extra, 0.5))
     with pytest.raises(RuntimeError, match="bodies must stay"):
         states.read()
+
+
+def test_a_robot_arena_reads_and_writes_as_body_states():
+    """predator_prey_v0, rover_v0 and phototaxis_v0 build their spaces with build_robot_space:
+    its states are FastBodyStates, read and written as BodyStates would."""
+    from robo_arena import predator_prey_v0
+
+    env = predator_prey_v0.parallel_env(n_predators=2, n_prey=2)
+    env.reset(seed=0)
+    states = env.unwrapped.sim.states
+    assert isinstance(states, FastBodyStates)
+    reference = BodyStates(states.spaces[0], states.n_dynamic)
+    velocities = np.random.default_rng(2).normal(0.0, 0.1, (states.n_dynamic, 3))
+    states.write_velocities(velocities)
+    np.testing.assert_array_equal(reference.read()[:, 3:6], velocities)
+    states.spaces[0].step(0.05)
+    np.testing.assert_array_equal(states.read(), reference.read())

@@ -1,14 +1,14 @@
-"""Batched reads and writes of the race cars' body states, with pymunk's batch iterators
-called directly.
+"""Batched reads and writes of the dynamic bodies' states (race cars, robots), with pymunk's
+batch iterators called directly.
 
-:class:`CarStates` gives what :class:`robo_arena.sim.world.BodyStates` gives for the same
+:class:`FastBodyStates` gives what :class:`robo_arena.sim.world.BodyStates` gives for the same
 spaces and body counts: ``read()``, an (n, 6) float64 array of ``angle, x, y, vx, vy, omega``
 (the dynamic bodies, space after space), and ``write_velocities(v)`` of an (n, 3) array of
 ``vx, vy, omega``. It calls the C iterators that ``pymunk.batch.get_space_bodies`` and
 ``set_space_bodies`` call, through pymunk's own cffi module, with the call's C structs made
 once and the records written straight into (and read straight from) numpy arrays held here:
-the race reads every car's state once per physics sub-step and once per control step, and
-pymunk's wrappers build those structs anew on each call. Where pymunk's cffi module does not
+the environments read every body's state once per physics sub-step, and pymunk's wrappers
+build those structs anew on each call. Where pymunk's cffi module does not
 offer these names, the class is :class:`~robo_arena.sim.world.BodyStates` itself.
 
 The reads go to a C array that pymunk allocates (and may grow, should a space gain bodies),
@@ -16,7 +16,7 @@ from which one ``memmove`` copies the records into the numpy array returned; a r
 finds another number of records than the spaces had when the buffers were made raises
 RuntimeError. The writes are read by the C side from numpy arrays held here (the set iterator
 only reads them). Like ``BodyStates``, it expects the spaces to keep their bodies (the race
-parks a retired car, and removes and adds only shapes).
+parks a retired car and a captured prey is parked too; shapes may come and go).
 
 Pickling and copying keep the spaces and counts; the buffers are made anew on first use.
 """
@@ -46,20 +46,20 @@ except Exception:  # pragma: no cover - depends on the pymunk build
 
 
 
-def car_states(spaces: list[pymunk.Space], counts: list[int]) -> CarStates | BodyStates:
-    """A :class:`CarStates` of ``spaces`` (``counts[i]`` dynamic bodies in ``spaces[i]``), or a
+def fast_body_states(spaces: list[pymunk.Space], counts: list[int]) -> FastBodyStates | BodyStates:
+    """A :class:`FastBodyStates` of ``spaces`` (``counts[i]`` dynamic bodies in ``spaces[i]``), or a
     :class:`~robo_arena.sim.world.BodyStates` where pymunk's cffi module lacks the iterators."""
-    return CarStates(spaces, counts) if _ffi is not None else BodyStates(spaces, counts)
+    return FastBodyStates(spaces, counts) if _ffi is not None else BodyStates(spaces, counts)
 
 
-class CarStates:
+class FastBodyStates:
     """:class:`~robo_arena.sim.world.BodyStates`'s reads and writes (see the module docstring)."""
 
     def __init__(self, spaces: list[pymunk.Space], counts: list[int]):
         self.spaces = list(spaces)
         self._counts = [int(count) for count in counts]
         if len(self._counts) != len(self.spaces):
-            raise ValueError(f"CarStates: {len(self.spaces)} spaces but {len(self._counts)} dynamic body counts")
+            raise ValueError(f"FastBodyStates: {len(self.spaces)} spaces but {len(self._counts)} dynamic body counts")
         self.n_dynamic = sum(self._counts)
         self._bound = False
 
@@ -129,7 +129,7 @@ class CarStates:
         for pointer in self._space_pointers:
             _EACH_BODY(pointer, _GET, data)
         if floats.num != self._expected_floats:
-            raise RuntimeError(f"CarStates: the spaces now hold {floats.num // 6} bodies the batch visits, "
+            raise RuntimeError(f"FastBodyStates: the spaces now hold {floats.num // 6} bodies the batch visits, "
                                f"not {self._expected_floats // 6}; bodies must stay in their spaces")
         if self._one_space:  # its dynamic bodies come first
             rows = np.empty((self.n_dynamic, 6))

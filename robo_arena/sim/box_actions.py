@@ -1,12 +1,12 @@
 """A compiled fast path of :func:`robo_arena.sim.validation.check_action_batch` for the robot
-environments whose agents share one ``Box`` action space (rover_v0, phototaxis_v0).
+environments whose agents share one ``Box`` action space (predator_prey_v0, rover_v0, phototaxis_v0).
 
 :func:`box_actions_into` lays out one step's actions when every one is well formed (a float
 numpy array of the space's shape, finite): each row is checked and clipped to the Box by one
 kernel call, the float64 floats :func:`~robo_arena.sim.validation.check_action_batch` gives.
 For anything else it returns False and writes nothing the caller keeps: the caller then runs
 the shared checks, whose errors name the agent and the problem. ``check_action_batch`` keeps its
-own numpy fast path for race_v0 and predator_prey_v0.
+own numpy fast path for race_v0.
 """
 
 from __future__ import annotations

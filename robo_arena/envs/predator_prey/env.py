@@ -8,13 +8,14 @@ from gymnasium import spaces
 from robo_arena.envs.predator_prey.config import PredatorPreyConfig
 from robo_arena.envs.predator_prey.rendering import PredatorPreyRenderer
 from robo_arena.envs.predator_prey.simulation import PredatorPreySimulation
+from robo_arena.sim.box_actions import BoxActionFastPath, BoxBounds
 from robo_arena.sim.parallel_env import SimulationEnv
 from robo_arena.sim.validation import check_reset_options, config_from_kwargs, parse_start_option
 
 RESET_OPTIONS = ("swap_starts", "start")
 
 
-class PredatorPreyEnv(SimulationEnv):
+class PredatorPreyEnv(BoxActionFastPath, SimulationEnv):
     """Predators hunt prey in a walled arena with obstacles (seed 004).
 
     ## Description
@@ -123,6 +124,7 @@ class PredatorPreyEnv(SimulationEnv):
         self.agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._observation_space = spaces.Box(0.0, 1.0, (self.sim.obs_size,), dtype=np.float32)
         self._action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self._bounds = BoxBounds(self._action_space)
         self.state_space = spaces.Box(-np.inf, np.inf, (self.sim.n * 4,), dtype=np.float32)
 
     def reset(self, seed: int | None = None, options: dict | None = None):

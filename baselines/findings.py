@@ -320,9 +320,11 @@ SCALE: dict[str, tuple[str, str]] = {
     ),
     "rover-route-v0": (
         "robo-arena bench --tasks rover-route-v0 --methods bbr ga-seed002 --seeds 10 --budget 300000 "
-        "--executor process --workers 2 --out results/published/rover-route-v0",
+        "--executor process --workers 2 --out results/published/rover-route-v0; cmaes openai-es with --seeds 3 "
+        "(serial, added later)",
         "300,000 agent-steps (2 % of the default 15,000,000: about 2 of seed 002's 100 generations), "
-        "3-4 minutes a GA run",
+        "3-4 minutes a GA run; the ES cells (issue 24) at the GA's budget, 3 seeds each (no finding rests on "
+        "them), 2.5-4 minutes a run beside five other jobs",
     ),
     "hunt-v0": (
         "robo-arena bench --tasks hunt-v0 --methods ga-seed004 ga-seed004-light ga-seed004-modular --seeds 3 "
@@ -350,9 +352,11 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-clean-laps-v0": (
         "robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods ga-seed003 ga-seed003-c5 --seeds 5 "
         "--budget 1000000 --executor process --workers 2 --out results/published/race-clean-laps-v0; ppo "
-        "and bbr with --seeds 10; rankga-seed000 and rankga-seed000-centred with --seeds 5 (added later)",
+        "and bbr with --seeds 10; rankga-seed000 and rankga-seed000-centred with --seeds 5 (added later); cmaes "
+        "openai-es with --seeds 3 (serial, added later)",
         "one clean lap instead of 100, and 1,000,000 agent-steps instead of 20,000,000 (a GA run at that "
-        "budget takes 2-4 minutes, a PPO run 3); 5 seeds for each GA, 10 for PPO and the BBR",
+        "budget takes 2-4 minutes, a PPO run 3); 5 seeds for each GA, 10 for PPO and the BBR; the ES cells "
+        "(issue 24) at the GAs' budget, 3 seeds each (no finding rests on them), 1-6 minutes a run beside other jobs",
     ),
     "race-clean-laps-v0-ppo-batched": (
         "robo-arena bench --tasks race-clean-laps-v0 --methods ppo-batched --seeds 5 "
@@ -393,11 +397,12 @@ SCALE: dict[str, tuple[str, str]] = {
     ),
     "race-clean-laps-v1": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper --seeds 10 "
-        "--executor process --workers 2 --out results/published/race-clean-laps-v1",
-        "the task itself (100 clean laps within its budget of 2,000 generations x 10 cars, 20,000 cars; the "
-        "harness's limit of 40,000,000 agent-steps is never reached), two runs at a time beside other jobs, "
-        "8-11 minutes a run; the seeds that finished before the session ended (re-running the command adds "
-        "the rest; no finding rests on it)",
+        "--executor process --workers 2 --out results/published/race-clean-laps-v1; ga-seed003-paper-c5 with "
+        "--seeds 10 and cmaes openai-es with --seeds 3 (serial, added later)",
+        "the task itself (100 clean laps within its budget of 20,000 cars: 2,000 generations of 10, 4,000 of 5; "
+        "the harness's limit of 40,000,000 agent-steps is never reached), 8-11 minutes a GA run beside other "
+        "jobs (2-4 minutes for the later 5-car runs); 10 seeds as seed 003 ran each GA setting, 3 for "
+        "each ES (issue 24)",
     ),
     "race-clean-laps-v1-ablations": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper+uniform11 ga-seed003-paper+bias "
@@ -407,6 +412,13 @@ SCALE: dict[str, tuple[str, str]] = {
         "ga-seed003-paper's one-deviation ablations on the task itself, up to 3 seeds each, 8-13 minutes a run "
         "beside other jobs; the runs that finished before the session ended (+uniform11 x 3, +elite x 2, "
         "+bias x 2; re-running the command adds the rest; no finding rests on it)",
+    ),
+    "hunt-v1": (
+        "robo-arena bench --tasks hunt-v1 --methods ppo ga-seed004 --seeds 3 --budget 120000 "
+        "--out results/published/hunt-v1",
+        "hunt-v0's scale (120,000 agent-steps, 600 training epochs, 0.3 % of the task's 40,000,000) for a "
+        "learning reference of the task's calibration (issue 22); 1-6 minutes a run beside other jobs; no "
+        "finding rests on it",
     ),
     "race-clean-laps-v1-ppo-kth": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 "

@@ -329,14 +329,16 @@ SCALE: dict[str, tuple[str, str]] = {
     "hunt-v0": (
         "robo-arena bench --tasks hunt-v0 --methods ga-seed004 ga-seed004-light ga-seed004-modular --seeds 3 "
         "--budget 120000 --executor process --workers 2 --out results/published/hunt-v0; bbr "
-        "coevolution-seed004 ppo likewise",
+        "coevolution-seed004 ppo likewise; cmaes openai-es with --seeds 3 (serial, added later)",
         "3 seeds of 120,000 agent-steps (300 training epochs, 3 % of the default 4,000,000; seed 004 ran 4 "
         "runs of 500 generations): every 20 training epochs the monitor plays 40 evaluation epochs, so a run "
-        "plays three times its budget, 3-5 minutes",
+        "plays three times its budget, 3-5 minutes; the ES cells (issue 24) at the GA's budget, 2-3 minutes a "
+        "run beside other jobs",
     ),
     "evade-v0": (
         "robo-arena bench --tasks evade-v0 --methods bbr ga-seed004 ppo --seeds 3 --budget 120000 "
-        "--executor process --workers 2 --out results/published/evade-v0",
+        "--executor process --workers 2 --out results/published/evade-v0; cmaes openai-es with --seeds 3 "
+        "(serial, added later)",
         "as hunt-v0",
     ),
     "race-cars-per-race-v0": (
@@ -407,11 +409,12 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-clean-laps-v1-ablations": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper+uniform11 ga-seed003-paper+bias "
         "ga-seed003-paper+elite ga-seed003-paper+distance ga-seed003-paper+fixed-p "
-        "ga-seed003-paper+crossover-each ga-seed003-paper+literal-compare --seeds 3 "
+        "ga-seed003-paper+crossover-each ga-seed003-paper+literal-compare --seeds 10 "
         "--out results/published/race-clean-laps-v1-ablations",
-        "ga-seed003-paper's one-deviation ablations on the task itself, up to 3 seeds each, 8-13 minutes a run "
-        "beside other jobs; the runs that finished before the session ended (+uniform11 x 3, +elite x 2, "
-        "+bias x 2; re-running the command adds the rest; no finding rests on it)",
+        "ga-seed003-paper's one-deviation ablations on the task itself, 10 seeds each as the preset's own grid "
+        "(3 each first, then 10), 1-6 minutes a run beside other jobs (no finding rests on it; the table: python -m "
+        "baselines.studies.kth_ablations results/published/race-clean-laps-v1 "
+        "results/published/race-clean-laps-v1-ablations)",
     ),
     "hunt-v1": (
         "robo-arena bench --tasks hunt-v1 --methods ppo ga-seed004 --seeds 3 --budget 120000 "
@@ -419,6 +422,19 @@ SCALE: dict[str, tuple[str, str]] = {
         "hunt-v0's scale (120,000 agent-steps, 600 training epochs, 0.3 % of the task's 40,000,000) for a "
         "learning reference of the task's calibration (issue 22); 1-6 minutes a run beside other jobs; no "
         "finding rests on it",
+    ),
+    "evade-v1": (
+        "robo-arena bench --tasks evade-v1 --methods ppo ga-seed004 --seeds 3 --budget 120000 "
+        "--out results/published/evade-v1",
+        "as hunt-v1: a learning reference of the task's calibration (issue 22); 3-7 minutes a run beside "
+        "other jobs; no finding rests on it",
+    ),
+    "race-cars-per-race-v1": (
+        "robo-arena bench --tasks race-cars-per-race-v1 --methods rankga-seed000-k4 rankga-seed000-k1 --seeds 1 "
+        "--out results/published/race-cars-per-race-v1",
+        "the task itself (Table 4's protocol: 40 generations x 80 genomes, the final population judged), one "
+        "seed per k (seed 000 ran 10): 720 s of CPU at k = 4, 42 minutes beside five other jobs; the grid of "
+        "every k is docs/tasks/race-cars-per-race-v1.md's command; no finding rests on it",
     ),
     "race-clean-laps-v1-ppo-kth": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 "

@@ -193,7 +193,9 @@ def test_git_revision_is_none_outside_a_checkout(tmp_path):
 
 def test_committed_records_without_keys_load_and_are_not_rerun(tmp_path):
     published = ROOT / "results" / "published" / "race-clean-laps-v0" / "results.jsonl"
-    shutil.copy(published, tmp_path / "results.jsonl")
+    # the grid's records from before records carried their key (later cells there have keys)
+    legacy = [line for line in published.read_text().splitlines() if line and "key" not in json.loads(line)]
+    (tmp_path / "results.jsonl").write_text("\n".join(legacy) + "\n")
     before = (tmp_path / "results.jsonl").read_bytes()
     old = load_results(tmp_path)
     assert old and all("key" not in r for r in old)

@@ -154,21 +154,20 @@ class ESKthMethod:
         self.make_algorithm = algorithm
 
     def train(self, task, monitor, seed: int):
-        from baselines.ga_seed003_paper import PAPER, PaperGAMethod, generations_of, race_generation
+        from baselines.ga_seed003_paper import PAPER, PaperGAMethod, car_budget, race_generation
 
         network = PaperGAMethod(PAPER).network()
         rng = np.random.default_rng(seed)
         algorithm = self.make_algorithm(network.n_params, rng)
         cars = PAPER.ga.cars
-        generations = generations_of(task, cars)  # the task's budget in cars, as ga-seed003-paper's
-        car_budget = None if generations is None else generations * cars
+        budget = car_budget(task)  # the cars ga-seed003-paper may race
         env = monitor.make_env(n_cars=cars, action_type="thresholds")
         raced = 0
         while True:  # until the monitor raises TrainingStopped, or the task's cars are raced
             genomes = algorithm.ask()
             fitness = np.zeros(len(genomes))
             for start in range(0, len(genomes), cars):
-                if car_budget is not None and raced >= car_budget:
+                if budget is not None and raced >= budget:
                     return  # censored where the GA is: the same cars, mid-generation if need be
                 survival, distance, _ = race_generation(env, network, genomes[start:start + cars],
                                                         int(rng.integers(2**31)))

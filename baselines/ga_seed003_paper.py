@@ -108,14 +108,20 @@ class PaperGAMethod:
                 algorithm.tell(distance, tiebreak=survival, laps=laps)
 
 
-def generations_of(task, cars: int) -> int | None:
-    """The generations of ``cars`` cars that the task's budget allows, or None if the task has no
-    budget in generations: its budget in cars (``task.extra["generations"]`` x the task's cars a
-    generation) over ``cars``, so 5 cars a generation race twice the generations of 10."""
+def car_budget(task) -> int | None:
+    """The task's budget in cars (``task.extra["generations"]`` x its cars a generation: 20,000 on
+    race-clean-laps-v1), or None if it has no budget in generations."""
     generations = task.extra.get("generations")
     if generations is None:
         return None
-    return generations * int(task.env_kwargs.get("n_cars", cars)) // cars
+    return generations * int(task.env_kwargs["n_cars"])
+
+
+def generations_of(task, cars: int) -> int | None:
+    """The generations of ``cars`` cars that the task's :func:`car_budget` allows (None: no such
+    budget), so 5 cars a generation race twice the generations of 10."""
+    budget = car_budget(task)
+    return None if budget is None else budget // cars
 
 
 def race_generation(env, network, genomes: np.ndarray, seed: int):

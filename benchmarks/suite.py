@@ -454,7 +454,7 @@ def _markdown(result: dict) -> str:
         "the waiting rows, but they change what PPO learns for a seed, so the `ppo` method keeps its",
         "published layout.",
         "",
-        *(ppo_env_budget(result["rates"]) + [""] if ppo_env_budget(result["rates"]) else []),
+        *[line for budget in ppo_env_budget(result["rates"]) for line in (budget, "")],
         "## Compiled kernels",
         "",
         "The per-car numeric work of the race step (rays over the culling table, the tyre model, the",

@@ -224,14 +224,15 @@ def test_es_methods_train_from_the_command_line(capsys):
 @pytest.mark.parametrize("method", ["cmaes", "openai-es"])
 def test_es_on_race_clean_laps_v1_stops_at_the_tasks_cars_like_the_ga(method):
     """The ES race ga-seed003-paper's 10-car races and end, censored, at the task's budget in cars
-    (its generations x 10 cars), as the GA does: here 3 generations, 30 cars."""
+    (its generations x 10 cars), as the GA does: here 3 generations, 30 cars, well inside the
+    monitor's budget (which would stop a run that raced on by raising TrainingStopped)."""
     import dataclasses
 
     from robo_arena.bench.monitor import LearningCostMonitor
 
     task = TASKS["race-clean-laps-v1"]
     short = dataclasses.replace(task, extra={**task.extra, "generations": 3})
-    monitor = LearningCostMonitor(short)
+    monitor = LearningCostMonitor(short, budget=20_000)  # the 30 cars take about 1,300 agent-steps
     make_method(method).method_for(short).train(short, monitor, 2)  # returns by itself
     record = monitor.summary()
     assert not record["solved"] and record["attempts"] == 30

@@ -3,8 +3,9 @@ of docs/baselines/evolution.md (issue 24, Must show 5).
 
 ``python -m baselines.studies.kth_ablations results/published/race-clean-laps-v1
 results/published/race-clean-laps-v1-ablations`` reads the grids' ``results.jsonl`` and prints one
-Markdown row per ``ga-seed003-paper`` variant on the task (its ablations and the 5-car setting): each seed's cars charged until 100 clean laps (censored runs
-marked), the runs that got there with their 95 % Wilson interval, the Kaplan-Meier median, and
+Markdown row per ``ga-seed003-paper`` variant on the task (its ablations and the 5-car setting):
+each seed's cars charged until 100 clean laps (censored runs marked), the runs that got there
+with their 95 % Wilson interval, the Kaplan-Meier median, and
 the one-sided tests against ``ga-seed003-paper``: Fisher's exact test that the method reaches
 100 laps more often, and the log-rank test that it reaches them at a lower cost (a run that did
 not is censored at its cost, never counted as solved).

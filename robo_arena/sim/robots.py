@@ -5,8 +5,8 @@ phototaxis_v0 share.
   segments just outside the ``width`` x ``height`` floor, every box as a static polygon, one round
   dynamic body per robot, a :class:`~robo_arena.sim.world.ContactLog` of robot-wall and
   robot-robot contacts and the robots' body states
-  (:func:`~robo_arena.sim.fast_states.fast_body_states`). The shapes are added in that order, so a space built from the same arguments is the same
-  solver state every time.
+  (:func:`~robo_arena.sim.fast_states.fast_body_states`). The shapes are added in that order, so
+  a space built from the same arguments is the same solver state every time.
 * :func:`rectangle_clearance` is the distance from points to the nearest wall or box surface,
   which all three environments use to check start poses (phototaxis_v0 also for its layouts).
 * :func:`check_starts_apart` rejects ``options['start']`` poses that put two robots closer than

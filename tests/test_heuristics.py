@@ -47,3 +47,21 @@ def test_every_environment_has_its_heuristic(env_name):
 def test_an_environment_without_a_heuristic_is_named():
     with pytest.raises(UserError, match="no heuristic policy for environment 'pong_v3'"):
         heuristic_for_env("pong_v3", None)
+
+
+@pytest.mark.parametrize("side", ["PredatorBBR", "PreyBBR"])
+def test_predator_prey_bbrs_take_only_bright_rod_pixels_for_an_opponent(side):
+    """Rod pixels are 0 or 1; faint readings (noise) below half change nothing, a lit pixel does."""
+    from robo_arena.envs.predator_prey import heuristic
+
+    rng = np.random.default_rng(3)
+    clean = np.zeros((6, 18))
+    clean[:, heuristic.IR] = rng.uniform(0.0, 0.5, (6, 8))
+    clean[1, 8 + 2] = clean[4, 8 + 7] = 1.0  # an opponent left of centre / right of centre
+    faint = clean.copy()
+    faint[:, heuristic.ROD] += rng.uniform(0.0, 0.45, (6, 10)) * (clean[:, heuristic.ROD] == 0)
+    actions = [getattr(heuristic, side)().act(obs) for obs in (clean, faint)]
+    np.testing.assert_array_equal(actions[0], actions[1])
+    unseen = clean.copy()
+    unseen[:, heuristic.ROD] = 0.0
+    assert not np.array_equal(getattr(heuristic, side)().act(unseen)[[1, 4]], actions[0][[1, 4]])

@@ -36,11 +36,19 @@ from robo_arena.envs.predator_prey import sensors
 IR = slice(0, sensors.N_IR)
 ROD = slice(sensors.N_IR, sensors.N_IR + sensors.N_PIXELS)
 LIGHT = slice(sensors.N_IR + sensors.N_PIXELS, sensors.N_IR + sensors.N_PIXELS + sensors.N_LIGHT)
+# A rod pixel reads 1 where an opponent is seen and 0 elsewhere; the BBRs count a pixel as a
+# sighting above half of that, so noise on the pixels is not taken for an opponent everywhere.
+ROD_SEEN = 0.5
 # Braitenberg weights: an obstacle seen by a left sensor turns the robot right, and so on.
 # Sensors 0-5 from the left side (90 deg) to the right (-90 deg); the rear pair is not used.
 TURN_WEIGHTS = np.array([-0.4, -0.9, -1.4, 1.4, 0.9, 0.4, 0.0, 0.0])
 SIDE_TURN_WEIGHTS = np.array([-0.4, -0.9, 0.0, 0.0, 0.9, 0.4, 0.0, 0.0])  # without the front pair
 LIGHT_BEARINGS = sensors.SENSOR_DIRECTIONS  # where each light sensor looks
+
+
+def rod_sightings(obs: np.ndarray) -> np.ndarray:
+    """(n, 10) 1.0 where a rod pixel reads above :data:`ROD_SEEN`, else 0.0."""
+    return (obs[:, ROD] > ROD_SEEN).astype(np.float64)
 
 
 def pixel_bearings(fov: float) -> np.ndarray:
@@ -85,7 +93,7 @@ class PredatorBBR:
         n = len(obs)
         if len(self._stuck) != n:
             self.reset(n)
-        ir, rod = obs[:, IR], obs[:, ROD]
+        ir, rod = obs[:, IR], rod_sightings(obs)
         seen = rod.sum(axis=1) > 0
         bearing = (rod * self.bearings).sum(axis=1) / np.maximum(rod.sum(axis=1), 1.0)
         centred = seen & (np.abs(bearing) < 0.3)
@@ -136,7 +144,7 @@ class PreyBBR:
     def act(self, obs: np.ndarray) -> np.ndarray:
         p = self.params
         obs = np.atleast_2d(np.asarray(obs, dtype=np.float64))
-        ir, rod = obs[:, IR], obs[:, ROD]
+        ir, rod = obs[:, IR], rod_sightings(obs)
         avoid = p.avoid_gain * (TURN_WEIGHTS * ir).sum(axis=1)
         front = np.maximum(ir[:, 2], ir[:, 3])
         avoid += np.where((front > 0.3) & (np.abs(avoid) < 0.3), p.front_bias, 0.0)

@@ -418,16 +418,16 @@ SCALE: dict[str, tuple[str, str]] = {
     ),
     "hunt-v1": (
         "robo-arena bench --tasks hunt-v1 --methods ppo ga-seed004 --seeds 3 --budget 120000 "
-        "--out results/published/hunt-v1",
+        "--out results/published/hunt-v1; the same with --methods cmaes openai-es (added later)",
         "hunt-v0's scale (120,000 agent-steps, 600 training epochs, 0.3 % of the task's 40,000,000) for a "
-        "learning reference of the task's calibration (issue 22); 1-6 minutes a run beside other jobs; no "
-        "finding rests on it",
+        "learning reference of the task's calibration (issue 22) and the ES cells at the GA's budget (issue 24); "
+        "1-6 minutes a run beside other jobs (the ES about 1 CPU minute); no finding rests on it",
     ),
     "evade-v1": (
         "robo-arena bench --tasks evade-v1 --methods ppo ga-seed004 --seeds 3 --budget 120000 "
-        "--out results/published/evade-v1",
-        "as hunt-v1: a learning reference of the task's calibration (issue 22); 3-7 minutes a run beside "
-        "other jobs; no finding rests on it",
+        "--out results/published/evade-v1; the same with --methods cmaes openai-es (added later)",
+        "as hunt-v1: a learning reference of the task's calibration (issue 22) and the ES cells (issue 24); "
+        "3-7 minutes a run beside other jobs; no finding rests on it",
     ),
     "race-cars-per-race-v1": (
         "robo-arena bench --tasks race-cars-per-race-v1 --methods rankga-seed000-k4 rankga-seed000-k1 --seeds 1 "

@@ -132,7 +132,12 @@ def test_the_unproven_page_line_says_so(small_record):
     assert "**unproven**: no reference reaches the target 0.9" in line
 
 
-def test_a_task_the_bbr_cannot_drive_records_it_as_not_applicable(tmp_path):
+def test_a_task_the_bbr_cannot_drive_records_it_as_not_applicable(tmp_path, monkeypatch):
+    from robo_arena.bench import reference_methods
+    from robo_arena.bench.method_fit import drives
+
+    # a BBR rule that leaves lasers7_raw out, so that the task is one the BBR cannot drive
+    monkeypatch.setattr(reference_methods, "BBR_DRIVES", (drives("robo_arena.race_v0", sensors=("torcs", "lasers7")),))
     task = dataclasses.replace(RACE_CLEAN_LAPS_V1, id="race-clean-laps-v1[calibration-test]")
     published = tmp_path / "published"
     (published / "grid").mkdir(parents=True)

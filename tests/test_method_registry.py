@@ -143,7 +143,7 @@ def test_list_shows_the_tasks_each_method_fits(capsys):
     assert "  ga-seed003: race-clean-laps-v0\n" in out
     assert "  ga-seed001-pnn: phototaxis-v0\n" in out
     assert ("  bbr: race-clean-laps-v0, race-cars-per-race-v0, hunt-v0, evade-v0, rover-route-v0, "
-            "phototaxis-v0, hunt-v1, evade-v1, race-cars-per-race-v1\n") in out  # not lasers7_raw
+            "phototaxis-v0, hunt-v1, evade-v1, race-cars-per-race-v1, race-clean-laps-v1\n") in out
     assert "  ga-seed003-paper+elite: race-clean-laps-v1\n" in out
     for name in ("rankga-seed000", "rankga-seed000-k4", "rankga-seed000-paper"):  # torcs sensors only
         assert f"  {name}: race-clean-laps-v0, race-cars-per-race-v0, race-cars-per-race-v1\n" in out
@@ -153,13 +153,13 @@ def test_list_shows_the_tasks_each_method_fits(capsys):
 
 
 def test_a_method_that_cannot_drive_the_tasks_settings_is_refused_naming_them(tmp_path, capsys):
-    assert main(["train", "bbr", "--task", "race-clean-laps-v1"]) == 2
+    assert main(["train", "rankga-seed000", "--task", "race-clean-laps-v1"]) == 2
     err = capsys.readouterr().err
-    assert ("method 'bbr' does not train on task race-clean-laps-v1 (sensors fixed: 'lasers7_raw' "
-            "(it drives 'torcs', 'lasers7'))") in err
+    assert ("method 'rankga-seed000' does not train on task race-clean-laps-v1 (sensors fixed: 'lasers7_raw' "
+            "(it drives 'torcs')") in err
     methods_for = err.split("methods for race-clean-laps-v1: ")[1]
     assert "ga-seed003-paper, " in methods_for and "ppo-kth" in methods_for and "random" in methods_for
-    assert "bbr" not in methods_for and "rankga" not in methods_for
+    assert "bbr" in methods_for and "rankga" not in methods_for
     out = tmp_path / "results"
     assert main(["bench", "--tasks", "race-clean-laps-v1", "--methods", "rankga-seed000-paper", "--out", str(out)]) == 2
     assert "sensors fixed: 'lasers7_raw' (it drives 'torcs')" in capsys.readouterr().err
@@ -170,7 +170,8 @@ def test_a_method_that_cannot_drive_the_tasks_settings_is_refused_naming_them(tm
     lasers7 = dataclasses.replace(RACE_CLEAN_LAPS_V1, id="race-clean-laps-v1[lasers7]",
                                   tunable={**RACE_CLEAN_LAPS_V1.tunable, "sensors": ("lasers7_raw", "lasers7")})
     check_method("bbr", lasers7)
-    assert "bbr" not in [name for name, entry in method_entries().items() if entry.fits(RACE_CLEAN_LAPS_V1)]
+    fitting = [name for name, entry in method_entries().items() if entry.fits(RACE_CLEAN_LAPS_V1)]
+    assert "rankga-seed000" not in fitting and "bbr" in fitting  # the BBR reckons its speed on lasers7_raw
 
 
 def test_a_rule_constrains_only_its_environment_and_named_settings():

@@ -14,9 +14,9 @@ and a plot ``<task>.png``:
   as the task's evaluation has it).
 
 Where the BBR cannot drive the task (its settings rule,
-:data:`robo_arena.bench.reference_methods.BBR_DRIVES`: race-clean-laps-v1's ``lasers7_raw``
-sensors have no speed entry), the record says so: the BBR reference is *not applicable*, with
-the reason, and so is its difficulty curve; the other references decide the status.
+:data:`robo_arena.bench.reference_methods.BBR_DRIVES`; today it drives every task), the record
+says so: the BBR reference is *not applicable*, with the reason, and so is its difficulty curve;
+the other references decide the status.
 
 A task is **proven** when some reference reaches its target: a fixed policy whose monitored run
 is solved, or a learning method with at least one solved run record. A task with a record

@@ -22,9 +22,10 @@ if TYPE_CHECKING:
 ANY_ENVIRONMENT_WITH_A_HEURISTIC = (
     "robo_arena.race_v0", "robo_arena.predator_prey_v0", "robo_arena.rover_v0", "robo_arena.phototaxis_v0",
 )
-# What the race BBR drives (robo_arena.envs.race.heuristic.RaceBBR): sensors with a speed entry
-# (not lasers7_raw) and steering / pedal actions (not the thresholds of seed 003's GA).
-BBR_DRIVES = (drives("robo_arena.race_v0", sensors=("torcs", "lasers7"), action_type=("continuous", "discrete")),)
+# What the race BBR drives (robo_arena.envs.race.heuristic.RaceBBR): every sensor preset and
+# action type; lasers7_raw (no speed entry) only on the kinematic car, whose speed it reckons.
+BBR_DRIVES = (drives("robo_arena.race_v0", sensors=("torcs", "lasers7", "lasers7_raw"),
+                     action_type=("continuous", "discrete", "thresholds")),)
 
 
 def bbr_misfit(task: Task) -> str | None:
@@ -58,6 +59,7 @@ class BBRMethod:
         episode_seed = np.random.default_rng(seed)
         while True:  # ends when the monitor raises TrainingStopped
             observations, _ = env.reset(seed=int(episode_seed.integers(2**31)))
+            driver.reset()
             while env.agents:
                 observations, *_ = env.step(driver({agent: observations[agent] for agent in env.agents}))
 

@@ -1,7 +1,7 @@
 """ga-seed003-paper's cost on race-clean-laps-v1 beside seed 003's Table 4.2, in one figure.
 
 ``python -m baselines.studies.kth_paper_comparison results/published/race-clean-laps-v1
-docs/tasks/race_clean_laps_v1_costs.png`` reads the grid's ``results.jsonl`` (every method in it)
+docs/tasks/race_clean_laps_v1_costs.png`` reads the grid's ``results.jsonl`` (every learning method in it)
 and draws each run's attempts (solved runs as dots, budget-censored ones as open triangles at
 their lower bound) on a log axis beside Table 4.2's two columns (ten runs each of 5 and of 10 cars
 a generation), and prints how many of each method's runs fall inside the range of its own column:
@@ -24,6 +24,9 @@ TABLE_4_2 = {
 }
 
 
+FIXED_REFERENCES = ("bbr", "random")
+
+
 def cars_a_generation(method: str) -> int:
     """The Table 4.2 column a method of race-clean-laps-v1 is compared with: 5 for the ``-c5``
     preset, else 10 (``ga-seed003-paper`` and the ES race 10 cars at a time)."""
@@ -43,7 +46,9 @@ def main(argv=None) -> int:
         print(__doc__)
         return 2
     folder, figure = Path(argv[0]), Path(argv[1])
-    results = [r for r in load_results(folder) if r.get("task") == "race-clean-laps-v1"]
+    # the learning methods: the fixed references (bbr, random) learn nothing to compare
+    results = [r for r in load_results(folder)
+               if r.get("task") == "race-clean-laps-v1" and r.get("method") not in FIXED_REFERENCES]
     methods = sorted({r["method"] for r in results}, key=lambda m: (m != "ga-seed003-paper", m))
     import matplotlib
 

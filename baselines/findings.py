@@ -400,11 +400,11 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-clean-laps-v1": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper --seeds 10 "
         "--executor process --workers 2 --out results/published/race-clean-laps-v1; ga-seed003-paper-c5 with "
-        "--seeds 10 and cmaes openai-es with --seeds 3 (serial, added later)",
+        "--seeds 10, cmaes openai-es with --seeds 3 and bbr with --seeds 10 (serial, added later)",
         "the task itself (100 clean laps within its budget of 20,000 cars: 2,000 generations of 10, 4,000 of 5; "
         "the harness's limit of 40,000,000 agent-steps is never reached), 8-11 minutes a GA run beside other "
         "jobs (2-4 minutes for the later 5-car runs); 10 seeds as seed 003 ran each GA setting, 3 for "
-        "each ES (issue 24)",
+        "each ES (issue 24); the BBR, one car, drives the 100 laps at cost 0 in about 40 s of CPU a run",
     ),
     "race-clean-laps-v1-ablations": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ga-seed003-paper+uniform11 ga-seed003-paper+bias "

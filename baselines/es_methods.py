@@ -79,6 +79,7 @@ TASK_RECIPES = {
     "race-clean-laps-v0": Recipe("ga_seed003", _uniform("seed003"), group=10),
     "race-cars-per-race-v0": Recipe("rankga_seed000", ("normal", RankGAConfig().reach), group=8),
     "race-cars-per-race-v1": Recipe("rankga_seed000", ("normal", RankGAConfig().reach), group=8),
+    "race-cars-per-race-v2": Recipe("rankga_seed000", ("normal", RankGAConfig().reach), group=8),
     "hunt-v0": Recipe("ga_seed004", _uniform("seed004")),
     "evade-v0": Recipe("ga_seed004", _uniform("seed004")),
     "rover-route-v0": Recipe("ga_seed002", _uniform("seed002")),

@@ -114,7 +114,7 @@ class LazyFactory:
 # leave it to the method.
 OFFPOLICY_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0")
 ES_TASKS = ("race-clean-laps-v0", "race-cars-per-race-v0", "hunt-v0", "evade-v0", "rover-route-v0", "phototaxis-v0",
-            "hunt-v1", "evade-v1", "race-cars-per-race-v1", "race-clean-laps-v1")
+            "hunt-v1", "evade-v1", "race-cars-per-race-v1", "race-clean-laps-v1", "race-cars-per-race-v2")
 TASKS_ONLY = {
     "cmaes": ES_TASKS,
     "openai-es": ES_TASKS,

@@ -143,13 +143,14 @@ def test_list_shows_the_tasks_each_method_fits(capsys):
     assert "  ga-seed003: race-clean-laps-v0\n" in out
     assert "  ga-seed001-pnn: phototaxis-v0\n" in out
     assert ("  bbr: race-clean-laps-v0, race-cars-per-race-v0, hunt-v0, evade-v0, rover-route-v0, "
-            "phototaxis-v0, hunt-v1, evade-v1, race-cars-per-race-v1, race-clean-laps-v1\n") in out
+            "phototaxis-v0, hunt-v1, evade-v1, race-cars-per-race-v1, race-clean-laps-v1, race-cars-per-race-v2\n") in out
     assert "  ga-seed003-paper+elite: race-clean-laps-v1\n" in out
     for name in ("rankga-seed000", "rankga-seed000-k4", "rankga-seed000-paper"):  # torcs sensors only
-        assert f"  {name}: race-clean-laps-v0, race-cars-per-race-v0, race-cars-per-race-v1\n" in out
-    assert "  random: race-clean-laps-v0, race-cars-per-race-v0, race-cars-per-race-v1, race-clean-laps-v1\n" in out
+        assert f"  {name}: race-clean-laps-v0, race-cars-per-race-v0, race-cars-per-race-v1, race-cars-per-race-v2\n" in out
+    assert ("  random: race-clean-laps-v0, race-cars-per-race-v0, race-cars-per-race-v1, race-clean-laps-v1, "
+            "race-cars-per-race-v2\n") in out
     assert ("  ppo: race-clean-laps-v0, race-cars-per-race-v0, hunt-v0, evade-v0, rover-route-v0, phototaxis-v0, "
-            "hunt-v1, evade-v1, race-cars-per-race-v1, race-clean-laps-v1\n") in out
+            "hunt-v1, evade-v1, race-cars-per-race-v1, race-clean-laps-v1, race-cars-per-race-v2\n") in out
 
 
 def test_a_method_that_cannot_drive_the_tasks_settings_is_refused_naming_them(tmp_path, capsys):

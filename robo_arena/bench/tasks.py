@@ -11,7 +11,7 @@ how many cars it runs at once) and fixes all the others.
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any, Mapping
 
@@ -325,7 +325,10 @@ EVADE_V1 = Task(
 )
 
 SEED000_GENERATIONS = 40  # seed 000 Table 3: generations ...
-SEED000_POPULATION = 80  # ... of this many genomes: 3,200 evaluations (Table 3's "6400 simulations": ambiguous)
+SEED000_POPULATION = 80  # ... of this many genomes
+# Table 3's "No. of simulations 6400" = 40 generations x 2 x 80: RankGA evaluates its population
+# twice a generation (the recombined, then the mutated individuals), after the first 80.
+SEED000_EVALUATIONS = SEED000_POPULATION * (1 + 2 * SEED000_GENERATIONS)  # 6,480: race-cars-per-race-v2
 SEED000_RACE_STEPS = 3600  # 180 s at 20 Hz: the race's time limit (seed 000 names one, not its length)
 
 RACE_CARS_PER_RACE_V1 = Task(
@@ -429,11 +432,31 @@ RACE_CLEAN_LAPS_V1 = Task(
     cost_rule="attempts",
 )
 
+RACE_CARS_PER_RACE_V2 = replace(
+    RACE_CARS_PER_RACE_V1,
+    id="race-cars-per-race-v2",
+    description=(
+        "race-cars-per-race-v1 with Table 3's budget: RankGA's 40 generations of 80 genomes, which "
+        "evaluate the population twice a generation after the first 80 (6,480 car evaluations; "
+        "v1's 3,200 end in RankGA's 20th generation); the record is the final population's "
+        "finishers and its best car's time, distance left and damage."
+    ),
+    budget=SEED000_EVALUATIONS * SEED000_RACE_STEPS,  # 23,328,000 agent-steps
+    doc="docs/tasks/race-cars-per-race-v2.md",
+    extra=_frozen(
+        dict(
+            evaluations=SEED000_EVALUATIONS,
+            population=SEED000_POPULATION,
+            reference=RACE_CARS_PER_RACE_V1.extra["reference"],
+        )
+    ),
+)
+
 TASKS: Mapping[str, Task] = _frozen(
     {
         task.id: task
         for task in (RACE_CLEAN_LAPS_V0, RACE_CARS_PER_RACE_V0, HUNT_V0, EVADE_V0, ROVER_ROUTE_V0, PHOTOTAXIS_V0,
-                     HUNT_V1, EVADE_V1, RACE_CARS_PER_RACE_V1, RACE_CLEAN_LAPS_V1)
+                     HUNT_V1, EVADE_V1, RACE_CARS_PER_RACE_V1, RACE_CLEAN_LAPS_V1, RACE_CARS_PER_RACE_V2)
     }
 )
 
@@ -496,6 +519,4 @@ def get_task(task_id: str, **overrides) -> Task:
         env_kwargs["max_laps"] = int(overrides["target"])
         env_kwargs["max_steps"] = int(overrides["target"]) * task.extra.get("lap_steps", 1200)
     suffix = ",".join(f"{k}={v:g}" for k, v in sorted(overrides.items()))
-    import dataclasses
-
-    return dataclasses.replace(task, id=f"{task.id}[{suffix}]", env_kwargs=_frozen(env_kwargs), **overrides)
+    return replace(task, id=f"{task.id}[{suffix}]", env_kwargs=_frozen(env_kwargs), **overrides)

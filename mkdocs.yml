@@ -58,6 +58,7 @@ nav:
       - rover-route-v0: tasks/rover-route-v0.md
       - phototaxis-v0: tasks/phototaxis-v0.md
       - race-cars-per-race-v1: tasks/race-cars-per-race-v1.md
+      - race-cars-per-race-v2: tasks/race-cars-per-race-v2.md
       - The attempts cost rule: tasks/cost.md
       - Calibration records: tasks/calibration.md
   - Baselines:

@@ -146,3 +146,36 @@ def test_the_report_says_its_table4_figures_are_the_final_populations(tmp_path):
     v0 = _race_table([{"method": "bbr", "race": race}])
     assert "final population (its last 80 cars" in v1[0]
     assert v0[0] == "Seed 000 Table 4's figures (median over runs of the best car of each run):"
+
+
+def test_v2_is_v1_with_the_evaluations_of_rankgas_40_generations():
+    from baselines.evolution.rankga import RankGAConfig
+
+    v1, v2 = TASKS[V1], TASKS["race-cars-per-race-v2"]
+    assert v2.extra["evaluations"] == 80 * (1 + 2 * 40) == 6480 and v2.budget == 6480 * 3600
+    assert v2.extra["population"] == 80 and v2.success == v1.success and v2.cost_rule == v1.cost_rule
+    assert dict(v2.env_kwargs) == dict(v1.env_kwargs) and dict(v2.tunable) == dict(v1.tunable)
+    # RankGA evaluates its population twice a generation: v1's 3,200 end in its 20th generation
+    config = RankGAConfig(pop_size=80, n_generations=40)
+    assert config.pop_size * (1 + 2 * config.n_generations) == v2.extra["evaluations"]
+    assert (v1.extra["evaluations"] - 80) / (2 * 80) == 19.5
+
+
+def test_a_rankga_run_of_n_generations_fills_v2s_budget_exactly():
+    """The monitor's stop and the GA's own last generation coincide: 2 generations of 4 genomes
+    racing 2 at a time are 4 + 2 x 2 x 4 = 20 evaluations, the short task's whole budget."""
+    from baselines.evolution.rankga import RankGA, RankGAConfig
+    from baselines.harness_methods import NeuroEvolutionMethod, _Setup, race_torcs_actions
+
+    v2 = get_task("race-cars-per-race-v2")
+    task = dataclasses.replace(v2, extra=_frozen({**v2.extra, "evaluations": 20, "population": 4}),
+                               env_kwargs=_frozen({**v2.env_kwargs, "max_steps": 100}))
+    method = NeuroEvolutionMethod(
+        "rankga-tiny", _Setup("torcs", "continuous", "manual", (10,), 5, 2),
+        lambda n, rng: RankGA(n, rng, RankGAConfig(pop_size=4, n_generations=2)), race_torcs_actions,
+        criteria=True, generations=2)
+    monitor = LearningCostMonitor(task)
+    method.train(task, monitor, seed=0)  # returns after its 2nd generation, before the monitor stops it
+    record = monitor.summary()
+    assert record["agent_episodes"] == 20 and record["race"]["run"]["cars"] == 20
+    assert record["race"]["cars"] == 4  # the final population: the 2nd generation's mutated 4

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robo_arena.envs.race import sensors
-from robo_arena.envs.race.actions import FIRST_UP_TO, NOTHING_UP_TO
+from robo_arena.envs.race.actions import FIRST_UP_TO, NOTHING_UP_TO, threshold_indices
 
 # Sectors of the opponent sensor straight ahead (bearings -20..+20 deg): sector k covers
 # (180 - 10 (k + 1), 180 - 10 k] degrees.
@@ -182,8 +182,7 @@ class RaceBBR:
         (throttle minus brake; discrete and thresholds: 1 accelerates, 2 decelerates)."""
         if self.action_type == "continuous":
             return np.clip(actions[:, 1], 0.0, 1.0) - np.clip(actions[:, 2], 0.0, 1.0)
-        choice = actions[:, 1] if self.action_type == "discrete" else (
-            (actions[:, 1] > np.float32(NOTHING_UP_TO)).astype(np.int64) + (actions[:, 1] > np.float32(FIRST_UP_TO)))
+        choice = actions[:, 1] if self.action_type == "discrete" else threshold_indices(actions)[:, 1]
         return np.select([choice == 1, choice == 2], [1.0, -1.0], 0.0)
 
     def __call__(self, observations: dict) -> dict:

@@ -28,7 +28,7 @@ def test_raw_lasers_without_the_kinematic_car_are_refused_naming_why():
         RaceBBR.for_env(_v1_env(dynamics="single_track", gearbox="automatic"))
 
 
-@pytest.mark.parametrize("action_type", ["thresholds", "discrete"])
+@pytest.mark.parametrize("action_type", ["thresholds", "discrete", "continuous"])
 def test_the_reckoned_speed_is_the_cars_speed_at_every_step(action_type):
     env = _v1_env(action_type=action_type)
     driver = RaceBBR.for_env(env)

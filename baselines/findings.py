@@ -432,8 +432,8 @@ SCALE: dict[str, tuple[str, str]] = {
     "race-cars-per-race-v1": (
         "robo-arena bench --tasks race-cars-per-race-v1 --methods rankga-seed000-k4 rankga-seed000-k1 --seeds 1 "
         "--out results/published/race-cars-per-race-v1; the same with --methods cmaes openai-es --seeds 3 (added later)",
-        "the task itself (Table 4's protocol: 40 generations x 80 genomes, the final population judged), one "
-        "seed per k (seed 000 ran 10): 720 s of CPU at k = 4, 42 minutes beside five other jobs; the ES at 8 cars "
+        "the task itself (Table 4's protocol at 3,200 car evaluations, RankGA's first 19.5 generations; the "
+        "final population judged), one seed per k (seed 000 ran 10): 720 s of CPU at k = 4, 42 minutes beside five other jobs; the ES at 8 cars "
         "a race, the same 3,200 cars (21-488 s of CPU a run); the grid of every k is "
         "docs/tasks/race-cars-per-race-v1.md's command; no finding rests on it",
     ),

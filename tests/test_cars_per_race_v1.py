@@ -1,5 +1,6 @@
-"""race-cars-per-race-v1: seed 000's fixed budget (40 generations x 80 genomes) at every k of
-Table 4, judged on the final population, with Table 4's columns in the record."""
+"""race-cars-per-race-v1 and -v2: seed 000's fixed budget (v1: 3,200 car evaluations; v2: RankGA's
+40 generations, 6,480) at every k of Table 4, judged on the final population, with Table 4's
+columns in the record."""
 
 import dataclasses
 import json

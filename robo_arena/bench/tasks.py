@@ -334,9 +334,10 @@ SEED000_RACE_STEPS = 3600  # 180 s at 20 Hz: the race's time limit (seed 000 nam
 RACE_CARS_PER_RACE_V1 = Task(
     id="race-cars-per-race-v1",
     description=(
-        "Seed 000's protocol as Table 4 measures it: 40 generations x 80 genomes (3,200 car "
-        "evaluations) racing k at a time on `a_speedway` under TORCS's damage rules; the record "
-        "is the final population's finishers and its best car's time, distance left and damage."
+        "Seed 000's protocol as Table 4 measures it, with 3,200 car evaluations (40 x 80; RankGA's "
+        "first 19.5 generations: race-cars-per-race-v2 has its 40) racing k at a time on "
+        "`a_speedway` under TORCS's damage rules; the record is the final population's finishers "
+        "and its best car's time, distance left and damage."
     ),
     source="seed 000 (simultaneous evolution of neuro-controllers for multiple car-like robots), §4-5, Tables 3-4",
     env_module="robo_arena.race_v0",

@@ -437,6 +437,14 @@ SCALE: dict[str, tuple[str, str]] = {
         "a race, the same 3,200 cars (21-488 s of CPU a run); the grid of every k is "
         "docs/tasks/race-cars-per-race-v1.md's command; no finding rests on it",
     ),
+    "race-cars-per-race-v2-paper": (
+        "robo-arena bench --tasks race-cars-per-race-v2 --methods rankga-seed000-paper rankga-seed000-paper-decimal "
+        "--seeds 5 --out results/published/race-cars-per-race-v2-paper",
+        "seed 000's RankGA as Table 3 reads (and its other reading) at the paper's own budget, 40 generations "
+        "(6,480 cars, 8 a race), on the task that reconstructs its set-up (issue 24); 5 seeds as the issue asks, "
+        "11-16 minutes of CPU a run beside one other job: the runs that finished (re-running the command adds the "
+        "rest; no finding rests on it)",
+    ),
     "race-clean-laps-v1-ppo-kth": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 "
         "--out results/published/race-clean-laps-v1-ppo-kth",

@@ -34,7 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from robo_arena.envs.race import sensors
-from robo_arena.envs.race.actions import FIRST_UP_TO, NOTHING_UP_TO, threshold_indices
+from robo_arena.envs.race.actions import FIRST_UP_TO, NOTHING_UP_TO
+from robo_arena.envs.race.env import action_controls
+from robo_arena.envs.race.kinematic import kinematic_turn_and_accel, next_speed
 
 # Sectors of the opponent sensor straight ahead (bearings -20..+20 deg): sector k covers
 # (180 - 10 (k + 1), 180 - 10 k] degrees.
@@ -178,12 +180,9 @@ class RaceBBR:
         return THRESHOLD_OUTPUTS[choices] if self.action_type == "thresholds" else choices
 
     def acceleration(self, actions: np.ndarray) -> np.ndarray:
-        """(n,) the kinematic car's ``accel`` in [-1, 1] that these actions of :meth:`act` command
-        (throttle minus brake; discrete and thresholds: 1 accelerates, 2 decelerates)."""
-        if self.action_type == "continuous":
-            return np.clip(actions[:, 1], 0.0, 1.0) - np.clip(actions[:, 2], 0.0, 1.0)
-        choice = actions[:, 1] if self.action_type == "discrete" else threshold_indices(actions)[:, 1]
-        return np.select([choice == 1, choice == 2], [1.0, -1.0], 0.0)
+        """(n,) the kinematic car's ``accel`` that these actions of :meth:`act` command, read as
+        the environment reads them (:func:`~robo_arena.envs.race.env.action_controls`)."""
+        return kinematic_turn_and_accel(action_controls(self.action_type, actions))[1]
 
     def __call__(self, observations: dict) -> dict:
         agents = list(observations)
@@ -196,6 +195,6 @@ class RaceBBR:
             speed_step, max_speed = self.kinematic
             speeds = np.array([self._speeds.get(agent, 0.0) for agent in agents])
             actions = self.act(obs, speeds)
-            reckoned = np.clip(speeds + self.acceleration(actions) * speed_step, 0.0, max_speed)
+            reckoned = next_speed(speeds, self.acceleration(actions), speed_step, max_speed)
             self._speeds.update(zip(agents, reckoned.tolist()))
         return {agent: action for agent, action in zip(agents, actions)}

@@ -94,14 +94,19 @@ class KinematicCars:
         """Apply one step's increments: returns the new headings (n,) and the velocity rows
         (n, 3) ``vx, vy, omega`` to hold during the step (zero for cars not ``alive``)."""
         turn = np.minimum(np.maximum(turn, -1.0), 1.0)
-        accel = np.minimum(np.maximum(accel, -1.0), 1.0)
         new_heading = np.where(alive, heading + turn * self.turn_step, heading)
-        speed = np.where(alive, self.speed + accel * self.speed_step, 0.0)
-        self.speed = np.minimum(np.maximum(speed, 0.0), self.max_speed)
+        self.speed = np.where(alive, next_speed(self.speed, accel, self.speed_step, self.max_speed), 0.0)
         velocity = np.zeros((len(heading), 3))
         velocity[:, 0] = self.speed * np.cos(new_heading)
         velocity[:, 1] = self.speed * np.sin(new_heading)
         return new_heading, velocity
+
+
+def next_speed(speed, accel, speed_step: float, max_speed: float):
+    """A kinematic car's speed after one step: ``speed + accel * speed_step`` (``accel`` clipped
+    to [-1, 1]), clipped to [0, ``max_speed``]; the race BBR reckons its speed with it too."""
+    accel = np.minimum(np.maximum(accel, -1.0), 1.0)
+    return np.minimum(np.maximum(speed + accel * speed_step, 0.0), max_speed)
 
 
 def kinematic_turn_and_accel(controls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -55,13 +55,14 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 0.9 + 0.45 * (len(methods) + 2)))
+    table_rows = [10, 5]  # Table 4.2's columns, drawn above the methods
+    fig, ax = plt.subplots(figsize=(7.5, 0.9 + 0.45 * (len(methods) + len(table_rows))))
     rng = np.random.default_rng(0)
     labels = []
-    for row, cars in enumerate((10, 5)):
+    for row, cars in enumerate(table_rows):
         labels.append(f"seed 003 Table 4.2 ({cars} cars a generation)")
         ax.scatter(TABLE_4_2[cars], row + rng.uniform(-0.12, 0.12, 10), color="black", s=18)
-    for row, method in enumerate(methods, start=2):
+    for row, method in enumerate(methods, start=len(table_rows)):
         runs = [r for r in results if r["method"] == method]
         solved = [r["cost"] for r in runs if r["solved"]]
         censored = [r["cost"] for r in runs if not r["solved"]]
@@ -75,7 +76,7 @@ def main(argv=None) -> int:
         print(f"{method}: {len(runs)} runs, {len(solved)} solved, {inside} inside {min(TABLE_4_2[cars]):,}-"
               f"{max(TABLE_4_2[cars]):,} (Table 4.2, {cars} cars a generation); attempts "
               f"{sorted(int(c) for c in solved)}" + (f", censored at {sorted(int(c) for c in censored)}" if censored else ""))
-    for row, cars in enumerate([10, 5] + [cars_a_generation(m) for m in methods]):
+    for row, cars in enumerate(table_rows + [cars_a_generation(m) for m in methods]):
         ax.fill_betweenx([row - 0.4, row + 0.4], min(TABLE_4_2[cars]), max(TABLE_4_2[cars]), color="grey", alpha=0.15)
     ax.set_xscale("log")
     ax.set_yticks(range(len(labels)), labels, fontsize=8)

@@ -226,7 +226,7 @@ def bench(args) -> int:
     tensorboard = _tensorboard_dir(args)
     _check_methods(args.methods, args.tasks)
     specs = _checked_specs([
-        RunSpec(task, method, seed, budget=args.budget, target=args.target)
+        RunSpec(task, method, seed, budget=args.budget, target=args.target, cost_budget=args.cost_budget)
         for task in args.tasks
         for method in args.methods
         for seed in range(args.first_seed, args.first_seed + args.seeds)
@@ -262,7 +262,8 @@ def train(args) -> int:
 
     tensorboard = _tensorboard_dir(args)
     _check_methods([args.method], [args.task])
-    (spec,) = _checked_specs([RunSpec(args.task, args.method, args.seed, budget=args.budget, target=args.target)])
+    (spec,) = _checked_specs([RunSpec(args.task, args.method, args.seed, budget=args.budget, target=args.target,
+                                      cost_budget=args.cost_budget)])
     result = run_one(spec, progress=not args.quiet, tensorboard=tensorboard)
     curve = result.pop("curve")
     for key, value in result.items():
@@ -344,6 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
     training.add_argument("--task", default="race-clean-laps-v0", help="task id (see `list`)")
     training.add_argument("--seed", type=whole_number(0, 2**32 - 1), default=0, help="seed")
     training.add_argument("--budget", type=whole_number(1), default=None, help="agent-steps (default: the task's)")
+    training.add_argument("--cost-budget", type=whole_number(1), default=None, metavar="N",
+                          help="also stop a run once its cost can no longer come out below N (the task's "
+                               "cost units): censored at N or more")
     training.add_argument("--target", type=number(), default=None,
                           help="a smaller success target for quick runs")
     training.add_argument("--tensorboard", default=None, metavar="DIR",
@@ -359,6 +363,9 @@ def build_parser() -> argparse.ArgumentParser:
     benching.add_argument("--first-seed", type=whole_number(0), default=0, help="first seed")
     benching.add_argument("--budget", type=whole_number(1), default=None,
                           help="agent-steps per run (default: the task's)")
+    benching.add_argument("--cost-budget", type=whole_number(1), default=None, metavar="N",
+                          help="also stop a run once its cost can no longer come out below N (the task's "
+                               "cost units): censored at N or more")
     benching.add_argument("--target", type=number(), default=None,
                           help="a smaller success target for quick runs (the task id records it)")
     benching.add_argument("--executor", choices=("serial", "process", "dask"), default="serial")

@@ -55,9 +55,9 @@ def scripted_task(**env_kwargs):
                                env_kwargs={**task.env_kwargs, "max_steps": MAX_STEPS, **env_kwargs})
 
 
-def run_envs(task, n_cars: int, script=SCRIPT) -> dict:
+def run_envs(task, n_cars: int, script=SCRIPT, cost_budget=None) -> dict:
     """Races of ``n_cars`` in one monitored race_v0, the whole race restarted when it ends."""
-    monitor = LearningCostMonitor(task)  # the task's budget
+    monitor = LearningCostMonitor(task, cost_budget=cost_budget)  # the task's budget
     env = monitor.make_env(n_cars=n_cars, **CHOICES)
     started = 0
     try:
@@ -71,11 +71,11 @@ def run_envs(task, n_cars: int, script=SCRIPT) -> dict:
         return monitor.summary()
 
 
-def run_batch(task, n_races: int, n_cars: int, restart: str, script=SCRIPT) -> dict:
+def run_batch(task, n_races: int, n_cars: int, restart: str, script=SCRIPT, cost_budget=None) -> dict:
     """``n_races`` races of ``n_cars`` in one monitored batch; ``restart="race"``: a race
     restarts when all its cars have ended, ``"car"``: each car restarts as soon as it ends
     (``reset_cars``). A car still racing at the time limit is truncated: reset."""
-    monitor = LearningCostMonitor(task)  # the task's budget
+    monitor = LearningCostMonitor(task, cost_budget=cost_budget)  # the task's budget
     batch = monitor.make_race_batch(n_races, n_cars=n_cars, **CHOICES)
     rng = np.random.default_rng(0)
     drivers: list = [None] * batch.n

@@ -10,13 +10,13 @@ import pytest
 from tests.scripted_episodes import WINNER, run_batch, run_envs, scripted_task
 
 WAYS = {
-    "1 car at a time": lambda task: run_envs(task, n_cars=1),
-    "race of 4, race restarts": lambda task: run_envs(task, n_cars=4),
-    "race of 16": lambda task: run_envs(task, n_cars=16),
-    "batch of 4 races of 1": lambda task: run_batch(task, 4, 1, "race"),
-    "batch of 4 races of 4, race restarts": lambda task: run_batch(task, 4, 4, "race"),
-    "batch of 4 races of 4, car restarts": lambda task: run_batch(task, 4, 4, "car"),
-    "batch of 16 races of 1, car restarts": lambda task: run_batch(task, 16, 1, "car"),
+    "1 car at a time": lambda task, **kw: run_envs(task, n_cars=1, **kw),
+    "race of 4, race restarts": lambda task, **kw: run_envs(task, n_cars=4, **kw),
+    "race of 16": lambda task, **kw: run_envs(task, n_cars=16, **kw),
+    "batch of 4 races of 1": lambda task, **kw: run_batch(task, 4, 1, "race", **kw),
+    "batch of 4 races of 4, race restarts": lambda task, **kw: run_batch(task, 4, 4, "race", **kw),
+    "batch of 4 races of 4, car restarts": lambda task, **kw: run_batch(task, 4, 4, "car", **kw),
+    "batch of 16 races of 1, car restarts": lambda task, **kw: run_batch(task, 16, 1, "car", **kw),
 }
 
 
@@ -56,3 +56,53 @@ def test_an_unsolved_run_is_charged_every_episode_it_started():
     record = run_envs(dataclasses.replace(task, budget=4 * 1250), n_cars=4, script=(park,) * 8)
     assert record["stop_reason"] == "budget" and not record["solved"]
     assert record["agent_episodes"] == record["attempts"] == record["cost"] == 8  # 4 timed out, 4 cut by the stop
+
+
+@pytest.mark.parametrize("way", WAYS)
+def test_a_cost_budget_above_the_winner_stops_no_way_of_running_it(way):
+    """With a cost budget of WINNER + 1 every way is still solved at WINNER: in a race of 16
+    the later cars' crashes pass the budget long before episode 6 finishes its lap, but they
+    are numbered above it and would not be charged to it."""
+    record = WAYS[way](scripted_task(), cost_budget=WINNER + 1)
+    assert record["solved"] and record["stop_reason"] == "solved"
+    assert record["cost"] == WINNER
+
+
+@pytest.mark.parametrize("way", WAYS)
+def test_a_cost_budget_at_the_winner_censors_every_way_of_running_it(way):
+    """With a cost budget of WINNER the winner would be charged WINNER: every way stops once no
+    episode numbered below it is still running, unsolved, charged at least the budget."""
+    record = WAYS[way](scripted_task(), cost_budget=WINNER)
+    assert not record["solved"] and record["stop_reason"] == "cost_budget"
+    assert record["cost"] == record["attempts"] >= WINNER
+
+
+def test_a_cost_budget_under_the_v0_rule_stops_at_that_cost():
+    """Under cost_rule "v0" (cars destroyed) the run stops at the crash that reaches the budget."""
+    v0 = dataclasses.replace(scripted_task(), cost_rule="v0")
+    assert run_envs(v0, n_cars=1, cost_budget=5)["solved"]  # 4 crashes before the lap
+    record = run_envs(v0, n_cars=1, cost_budget=4)
+    assert record["stop_reason"] == "cost_budget" and not record["solved"] and record["cost"] == 4
+
+
+def test_a_cost_budget_is_part_of_the_run_key_only_when_set():
+    from robo_arena.bench.grid import RunSpec
+
+    plain = RunSpec("race-clean-laps-v1", "random", 0)
+    capped = RunSpec("race-clean-laps-v1", "random", 0, cost_budget=20_000)
+    assert "cost_budget" not in plain.settings() and capped.settings()["cost_budget"] == 20_000
+    assert plain.key() != capped.key() != RunSpec("race-clean-laps-v1", "random", 0, cost_budget=10_000).key()
+
+
+@pytest.mark.parametrize("task, cost_budget, named", [
+    ("race-clean-laps-v1", 0, "cost_budget=0"),
+    ("race-clean-laps-v1", 2.5, "cost_budget=2.5"),
+    ("race-cars-per-race-v1", 100, "final population"),
+])
+def test_a_bad_cost_budget_names_what_is_allowed(task, cost_budget, named):
+    from robo_arena.bench.grid import RunSpec
+    from robo_arena.errors import UserError
+
+    with pytest.raises(UserError, match=named) as error:
+        RunSpec(task, "random", 0, cost_budget=cost_budget).check()
+    assert "allowed" in str(error.value)

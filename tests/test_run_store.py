@@ -73,6 +73,18 @@ def test_a_changed_budget_runs_anew_and_the_report_keeps_budgets_apart(tmp_path)
     assert len(rows) == 2 and all(row.split(" | ")[1] == "2" for row in rows)  # 2 runs each, not 4
 
 
+def test_a_cost_budget_is_a_run_of_its_own_and_the_report_keeps_it_apart(tmp_path):
+    task = "race-clean-laps-v1"  # the attempts rule: random cars fail within the budget
+    plain = run_grid([RunSpec(task, "random", 0, budget=3000, target=1)], tmp_path, progress=False)
+    capped = run_grid([RunSpec(task, "random", 0, budget=3000, target=1, cost_budget=5)], tmp_path, progress=False)
+    assert "cost_budget" not in plain[0] and plain[0]["stop_reason"] == "budget"
+    assert capped[0]["cost_budget"] == 5 and capped[0]["stop_reason"] == "cost_budget"
+    assert 5 <= capped[0]["cost"] < plain[0]["cost"] and capped[0]["agent_steps"] < plain[0]["agent_steps"]
+    report = write_report(tmp_path).read_text()
+    assert "## race-clean-laps-v1[target=1], budget 3,000, cost budget 5\n" in report
+    assert "## race-clean-laps-v1[target=1], budget 3,000\n" in report
+
+
 # --- concurrent grids on one --out (issue 27, must show 2) ------------------------------------
 
 def test_two_bench_processes_on_one_out_share_the_work(tmp_path):

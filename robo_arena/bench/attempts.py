@@ -12,6 +12,15 @@ not depend on how many run at once, nor on how slots are restarted. A run judged
 evaluation is solved between episodes: every training episode started by then is charged.
 A run that is never solved is charged every episode it started. ``docs/tasks/cost.md`` gives
 the rule with a worked example.
+
+A cost budget ``C`` (``robo-arena bench --cost-budget C``) stops a run as soon as its cost can
+no longer come out below ``C`` (:meth:`AttemptLedger.beyond`): a run judged during training
+once ``C`` episodes have started and none numbered below ``C`` is still running (a later winner
+would be charged ``C`` or more), a run judged by evaluation once ``C`` episodes have started.
+A success by an episode numbered ``C`` or above (while lower ones were still running) is
+censored as well. Failures of episodes numbered above a running one do not count against it,
+so the stop does not depend on how many episodes run at once either: a run is censored at
+``C`` exactly when the same episodes run one at a time would be.
 """
 
 from __future__ import annotations
@@ -25,19 +34,34 @@ class AttemptLedger:
     figure once the run has stopped.
     """
 
-    def __init__(self):
+    def __init__(self, cost_budget: int | None = None):
         self.started = 0
         self.failed = 0
+        self.cost_budget = cost_budget
+        self._running_below_budget: set[int] = set()  # running episodes numbered below cost_budget
 
     def start(self, n: int) -> range:
         """Number ``n`` episodes starting now, in slot order."""
         numbers = range(self.started, self.started + n)
         self.started += n
+        if self.cost_budget is not None:
+            self._running_below_budget.update(numbers[:max(0, self.cost_budget - numbers.start)])
         return numbers
 
-    def fail(self, n: int = 1) -> None:
-        """``n`` episodes ended without success."""
-        self.failed += n
+    def fail(self, numbers) -> None:
+        """The episodes numbered ``numbers`` ended without success."""
+        numbers = list(numbers)
+        self.failed += len(numbers)
+        self._running_below_budget.difference_update(numbers)
+
+    def beyond(self, winner: int | None, judged_by_evaluation: bool = False) -> bool:
+        """Whether the run's cost can no longer come out below ``cost_budget`` (module
+        docstring), given ``winner``, the number of the first episode that succeeded (None:
+        none yet); always False without a cost budget."""
+        budget = self.cost_budget
+        if budget is None or self.started < budget or (winner is not None and winner < budget):
+            return False
+        return judged_by_evaluation or not self._running_below_budget
 
     def charged(self, winner: int | None) -> int:
         """The run's cost: the episodes numbered below ``winner`` (the number of the episode

@@ -37,7 +37,7 @@ from robo_arena.bench.methods import check_method, make_method
 from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
 from robo_arena.bench.provenance import provenance, run_settings
 from robo_arena.bench.store import RESULTS_FILE, RunStore, append_result, load_results, run_key  # noqa: F401
-from robo_arena.bench.tasks import check_budget, get_task
+from robo_arena.bench.tasks import check_budget, check_cost_budget, get_task
 from robo_arena.errors import UserError
 
 EXECUTORS = KINDS
@@ -62,6 +62,7 @@ class RunSpec:
     seed: int
     budget: int | None = None
     target: float | None = None
+    cost_budget: int | None = None  # stop once the cost can no longer stay below it (monitor)
 
     @property
     def task_id(self) -> str:
@@ -76,7 +77,7 @@ class RunSpec:
         task = self.make_task()
         budget = task.budget if self.budget is None else check_budget(self.budget)
         return run_settings(task, budget, self.method, make_method(self.method) if method is None else method,
-                            self.seed)
+                            self.seed, self.cost_budget)
 
     def key(self) -> str:
         """The run store's key: the hash of :meth:`settings`."""
@@ -90,6 +91,8 @@ class RunSpec:
             raise ValueError(f"seed={self.seed!r} is not allowed; allowed: a whole number from 0 to 2**32 - 1")
         if self.budget is not None:
             check_budget(self.budget)
+        if self.cost_budget is not None:
+            check_cost_budget(self.cost_budget, self.make_task())
 
 
 def _watchers(spec: RunSpec, task, budget: int, progress: bool, tensorboard) -> list:
@@ -115,7 +118,7 @@ def run_one(spec: RunSpec, progress: bool = False, tensorboard: str | os.PathLik
     task = spec.make_task()
     method = make_method(spec.method)
     settings = spec.settings(method)
-    monitor = LearningCostMonitor(task, budget=spec.budget)
+    monitor = LearningCostMonitor(task, budget=spec.budget, cost_budget=spec.cost_budget)
     watchers = _watchers(spec, task, monitor.budget, progress, tensorboard)
     for watcher in watchers:
         monitor.watch(watcher)
@@ -138,6 +141,7 @@ def run_one(spec: RunSpec, progress: bool = False, tensorboard: str | os.PathLik
         "method": spec.method,
         "seed": spec.seed,
         "budget": monitor.budget,
+        **({"cost_budget": monitor.cost_budget} if monitor.cost_budget is not None else {}),
         "target": task.target,
         "solved": record["solved"],
         "stop_reason": reason,

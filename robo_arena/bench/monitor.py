@@ -28,8 +28,12 @@ solved only if it reaches the target too (else it stops with reason ``"test_fail
 ``"v0"`` task is solved by its validation score as it always was, and records the test score
 beside it.
 
-Training ends when the task is solved or the budget (in agent-steps) is spent: the step
-(or, for evaluations, the reset) that solves it or spends the budget raises
+Training ends when the task is solved or the budget (in agent-steps) is spent, or, with a
+cost budget (``cost_budget``, in the task's cost units), once the run's cost can no longer come
+out below it (reason ``"cost_budget"``: under the attempts rule
+:meth:`~robo_arena.bench.attempts.AttemptLedger.beyond`, under ``"v0"`` a cost that has reached
+it); the record is then censored at a cost of at least the cost budget. The step
+(or, for evaluations, the reset) that solves it or spends a budget raises
 :class:`TrainingStopped` after it has been counted, and so does every later call on any of
 the monitor's environments. The figures at the moment of success (``cost_at_success`` ...)
 are frozen then.
@@ -76,7 +80,7 @@ import numpy as np
 from pettingzoo.utils import BaseParallelWrapper
 
 from robo_arena.bench.attempts import AttemptLedger
-from robo_arena.bench.tasks import COST_RULES, Task, check_budget
+from robo_arena.bench.tasks import COST_RULES, Task, check_budget, check_cost_budget
 from robo_arena.errors import UserError
 from robo_arena.sim.parallel_env import simulation_calls
 
@@ -239,7 +243,8 @@ class RaceOutcomes:
 class LearningCostMonitor:
     """Counts the learning cost of one training run on one task."""
 
-    def __init__(self, task: Task, budget: int | None = None, curve_every: int = 2_000):
+    def __init__(self, task: Task, budget: int | None = None, curve_every: int = 2_000,
+                 cost_budget: int | None = None):
         if task.cost not in COST_COUNTERS:
             raise ValueError(f"task {task.id}: unknown cost {task.cost!r}; known: {sorted(COST_COUNTERS)}")
         if task.success not in SUCCESS_CRITERIA:
@@ -254,7 +259,8 @@ class LearningCostMonitor:
         self.charges_attempts = task.cost_rule == "attempts"
         role = task.extra.get("role")
         self.learner_prefix = f"{role}_" if role else ""  # the learner's agents' names start with it
-        self.ledger = AttemptLedger()
+        self.cost_budget = None if cost_budget is None else check_cost_budget(cost_budget, task)
+        self.ledger = AttemptLedger(self.cost_budget if self.charges_attempts else None)
         self._winner: int | None = None  # number of the episode that succeeded
         self._settled = False  # the attempts figure is final (training stopped)
         self.record = CostRecord(cost_rule=task.cost_rule)
@@ -312,9 +318,10 @@ class LearningCostMonitor:
         self.record.agent_episodes += n
         return self.ledger.start(n)
 
-    def end_agent_episodes(self, failed: int, winners=()) -> None:
-        """``failed`` learner episodes ended without success; ``winners``: the numbers of
-        episodes that succeeded in this step (the lowest is the run's winner)."""
+    def end_agent_episodes(self, failed, winners=()) -> None:
+        """The learner episodes numbered ``failed`` ended without success; ``winners``: the
+        numbers of episodes that succeeded in this step (the lowest is the run's winner)."""
+        failed = list(failed)
         if failed:
             self.ledger.fail(failed)
             self.record.attempts = self.ledger.failed
@@ -393,6 +400,8 @@ class LearningCostMonitor:
         """A monitored environment is about to reset: a due evaluation runs first (it may stop
         training), then one episode is counted."""
         self.check_running()
+        if self._beyond_cost_budget():  # before an evaluation could solve it at that cost
+            self.stop("cost_budget")
         evaluation = self.task.evaluation
         record = self.record
         if evaluation and record.episodes and record.episodes % evaluation["every"] == 0:
@@ -431,6 +440,8 @@ class LearningCostMonitor:
 
     def _succeed(self) -> None:
         record = self.record
+        if self.cost_budget is not None and self._cost_of_success() >= self.cost_budget:
+            self.stop("cost_budget")  # a winner numbered at or above the budget: run one at a time, never reached
         record.solved = True
         self._settle_attempts()
         record.cost_at_success = record.cost
@@ -484,6 +495,20 @@ class LearningCostMonitor:
             self._succeed()
         elif record.agent_steps >= self.budget:
             self.stop("budget")
+        elif self._beyond_cost_budget():
+            self.stop("cost_budget")
+
+    def _cost_of_success(self) -> int:
+        """The cost the run would be charged if it succeeded now."""
+        return self.ledger.charged(self._winner) if self.charges_attempts else self.record.cost
+
+    def _beyond_cost_budget(self) -> bool:
+        """Whether the run's cost can no longer come out below the cost budget (module docstring)."""
+        if self.cost_budget is None or self.record.solved:
+            return False
+        if self.charges_attempts:
+            return self.ledger.beyond(self._winner, judged_by_evaluation=self.task.evaluation is not None)
+        return self.record.cost >= self.cost_budget
 
     def evaluations_spent(self, n: int) -> bool:
         """Whether starting ``n`` more learner episodes would pass the task's evaluations."""
@@ -549,12 +574,12 @@ class MonitoredEnv(BaseParallelWrapper):
         monitor.check_running()
         if monitor.evaluations_spent(sum(map(monitor.is_learner, self.env.possible_agents))):
             self._abandon_race()  # the last race's cars still on track end here
-            monitor.end_agent_episodes(len(self._numbers))
+            monitor.end_agent_episodes(self._numbers.values())
             self._numbers = {}
             monitor.stop("budget")
         monitor.count_reset()
         self._abandon_race()
-        monitor.end_agent_episodes(len(self._numbers))  # reset before their end: failed
+        monitor.end_agent_episodes(self._numbers.values())  # reset before their end: failed
         self._numbers = {}
         with monitor.counted_call():
             result = self.env.reset(seed=seed, options=options)
@@ -585,13 +610,13 @@ class MonitoredEnv(BaseParallelWrapper):
         """The attempts rule: learner episodes that succeeded in this step, and those that ended
         without success."""
         monitor, target = self._monitor, self._monitor.task.target
-        winners, failed = [], 0
+        winners, failed = [], []
         for agent, number in list(self._numbers.items()):
             info = infos.get(agent, {})
             if monitor.agent_succeeded(info, target):
                 winners.append(number)
             elif terminations.get(agent) or truncations.get(agent):
-                failed += 1
+                failed.append(number)
             if terminations.get(agent) or truncations.get(agent):
                 del self._numbers[agent]
         monitor.end_agent_episodes(failed, winners)

@@ -94,9 +94,10 @@ def package_version(name: str = "robo-arena") -> str | None:
         return None
 
 
-def run_settings(task, budget: int, method_name: str, method, seed: int) -> dict:
-    """Everything that decides a run's result (the run store's key is a hash of it)."""
-    return {
+def run_settings(task, budget: int, method_name: str, method, seed: int, cost_budget: int | None = None) -> dict:
+    """Everything that decides a run's result (the run store's key is a hash of it); a cost
+    budget only where one is set, so a run without one keeps the key it always had."""
+    settings = {
         "task": task.id,
         "task_config": task_settings(task),
         "budget": int(budget),
@@ -105,6 +106,9 @@ def run_settings(task, budget: int, method_name: str, method, seed: int) -> dict
         "seed": int(seed),
         "version": package_version(),
     }
+    if cost_budget is not None:
+        settings["cost_budget"] = int(cost_budget)
+    return settings
 
 
 @functools.lru_cache(maxsize=1)

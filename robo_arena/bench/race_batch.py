@@ -77,7 +77,7 @@ class MonitoredRaceBatch:
     def _abandon(self, cars: np.ndarray) -> None:
         """``cars`` (a mask) leave their episodes before these ended: each running one failed."""
         running = cars & (self._number >= 0)
-        self._monitor.end_agent_episodes(int(running.sum()))
+        self._monitor.end_agent_episodes(self._number[running].tolist())
         self._number[running] = -1
 
     def _race_cars(self, races) -> np.ndarray:
@@ -143,5 +143,5 @@ class MonitoredRaceBatch:
         won = running & (sim.clean_laps >= monitor.task.target)
         ended = running & (events.crashed | events.finished | events.stalled)
         failed = ended & ~won
-        monitor.end_agent_episodes(int(failed.sum()), self._number[won].tolist())
+        monitor.end_agent_episodes(self._number[failed].tolist(), self._number[won].tolist())
         self._number[ended] = -1

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from robo_arena.bench.exports import marl_eval_export, write_runs_csv
 from robo_arena.bench.grid import cost_name as record_cost_name, load_results
-from robo_arena.bench.stats import pairwise_tests, summarise
+from robo_arena.bench.stats import budgets_apart, pairwise_tests, summarise
 
 COLUMNS = (
     "method", "runs", "reached the target [95% Wilson]", "censored", "KM median cost", "RMST (horizon)",
@@ -194,22 +194,12 @@ def _race_table(task_results: list[dict]) -> list[str]:
     return lines + [""]
 
 
-def _budgets_apart(results: list[dict]) -> list[dict]:
-    """Runs of one task on different budgets are not pooled: such a task's rows are reported
-    per budget, as ``task, budget N`` (a task run on one budget keeps its id)."""
-    budgets = defaultdict(set)
-    for result in results:
-        budgets[result["task"]].add(result.get("budget"))
-    return [{**r, "task": f"{r['task']}, budget {r['budget']:,}"} if len(budgets[r["task"]]) > 1 else r
-            for r in results]
-
-
 def write_report(results_dir) -> Path:
     results_dir = Path(results_dir)
     results = load_results(results_dir)
     if not results:
         raise ValueError(f"no results in {results_dir} (expected {results_dir / 'results.jsonl'})")
-    results = _budgets_apart(results)
+    results = budgets_apart(results)
     summaries = summarise(results)
     by_task = defaultdict(list)
     for summary in summaries:

@@ -155,6 +155,24 @@ def probability_of_improvement(a, b) -> float:
     return float(stats.mannwhitneyu(a, b).statistic / (len(a) * len(b)))
 
 
+def budget_label(result: dict) -> str:
+    """``budget N`` (agent-steps), with ``, cost budget C`` where the run had one."""
+    label = f"budget {result['budget']:,}"
+    if result.get("cost_budget") is not None:
+        label += f", cost budget {result['cost_budget']:,}"
+    return label
+
+
+def budgets_apart(results: list[dict]) -> list[dict]:
+    """Runs of one task on different budgets (agent-steps or cost budget) are not pooled: such a
+    task's runs are renamed ``task, budget N[, cost budget C]`` (a task run on one budget keeps its id)."""
+    budgets = defaultdict(set)
+    for result in results:
+        budgets[result["task"]].add(budget_label(result))
+    return [{**r, "task": f"{r['task']}, {budget_label(r)}"} if len(budgets[r["task"]]) > 1 else r
+            for r in results]
+
+
 def summarise(results: list[dict]) -> list[Summary]:
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for result in results:

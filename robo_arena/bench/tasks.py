@@ -498,6 +498,18 @@ def check_budget(budget) -> int:
     return int(budget)
 
 
+def check_cost_budget(cost_budget, task: Task) -> int:
+    """``cost_budget`` as an int: a positive whole number in ``task``'s cost units, for a task
+    whose success is judged while it trains; else UserError naming what is allowed."""
+    if not _is_whole_and_positive(cost_budget):
+        raise UserError(f"cost_budget={cost_budget!r} is not allowed; allowed: a whole number >= 1 of the "
+                        f"task's cost ({'attempts' if task.cost_rule == 'attempts' else task.cost})")
+    if task.success == "final_population":
+        raise UserError(f"cost_budget is not allowed on task {task.id}: it judges its final population after "
+                        "a fixed number of evaluations (its budget); allowed: tasks judged while they train")
+    return int(cost_budget)
+
+
 def get_task(task_id: str, **overrides) -> Task:
     """A registered task; ``overrides`` (e.g. ``target=3, budget=...``) give a variant whose id
     says so (``race-clean-laps-v0[target=3]``), for quick runs that must not be mistaken

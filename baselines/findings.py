@@ -437,6 +437,13 @@ SCALE: dict[str, tuple[str, str]] = {
         "a race, the same 3,200 cars (21-488 s of CPU a run); the grid of every k is "
         "docs/tasks/race-cars-per-race-v1.md's command; no finding rests on it",
     ),
+    "race-cars-per-race-v2": (
+        "robo-arena bench --tasks race-cars-per-race-v2 --methods cmaes openai-es --seeds 3 "
+        "--out results/published/race-cars-per-race-v2",
+        "CMA-ES and OpenAI-ES (issue 24) at the task's own budget, the 6,480 car evaluations of seed 000's "
+        "40 RankGA generations (81 ES generations of 80, 8 cars a race; the final population judged), 3 seeds "
+        "each: 178-1,064 s of CPU a run beside one other job; no finding rests on it",
+    ),
     "race-cars-per-race-v2-paper": (
         "robo-arena bench --tasks race-cars-per-race-v2 --methods rankga-seed000-paper rankga-seed000-paper-decimal "
         "--seeds 5 --out results/published/race-cars-per-race-v2-paper",

@@ -284,6 +284,19 @@ def survival_plot(groups: dict[str, list[dict]], xlabel: str, title: str, path: 
     return save_figure(figure, path)
 
 
+def _budgets_text(runs: dict[str, list[dict]]) -> str:
+    """"Budget N agent-steps per run", naming each method's budgets where they differ (a cost
+    budget too, where a run had one)."""
+    def text(records) -> str:
+        budgets = sorted({(r["budget"], r.get("cost_budget")) for r in records}, key=lambda bc: (bc[0], bc[1] or 0))
+        return ", ".join(f"{b:,} agent-steps" + ("" if c is None else f" or a cost of {c:,}") for b, c in budgets)
+
+    texts = {name: text(records) for name, records in runs.items()}
+    if len(set(texts.values())) == 1:
+        return f"Budget {next(iter(texts.values()))} per run"
+    return "Budget per run: " + "; ".join(f"{name} {value}" for name, value in texts.items())
+
+
 def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path, label: str,
                   spread: bool = False, worse_folder: str | None = None) -> Measurement:
     """Claim: ``better`` costs less than ``worse`` to reach the task's target. A run that never
@@ -303,9 +316,8 @@ def compare_costs(data: Data, folder: str, better: str, worse: str, figure: Path
     more, less = compare_success(solved_a, len(a), solved_b, len(b))
     logrank = compare_survival(cost_a, flags_a, cost_b, flags_b)
     task = a[0]["task"]
-    budgets = sorted({r["budget"] for r in a + b})
     detail = [
-        f"Budget {', '.join(f'{x:,}' for x in budgets)} agent-steps per run; a run that did not reach the target "
+        f"{_budgets_text({better: a, worse: b})}; a run that did not reach the target "
         "is censored: what it cost in the whole budget is a lower bound of its cost, never averaged as if solved.",
         f"Reached the target (95 % Wilson): {better} {fmt_rate(solved_a, len(a))}, {worse} {fmt_rate(solved_b, len(b))}; "
         f"Fisher's exact test, one-sided: {better} more often p {fmt_p(more)}, less often p {fmt_p(less)}.",

@@ -254,6 +254,11 @@ def seed001_presel(data: Data, figure: Path) -> Measurement:
                           "best evaluation reach rate")
 
 
+def seed001_trnn_vs_pnn_paper(data: Data, figure: Path) -> Measurement:
+    return compare_costs(data, "phototaxis-v0-paper", "ga-seed001-trnn-paper", "ga-seed001-pnn-paper", figure,
+                         "training episodes")
+
+
 def generalisation(data: Data, figure: Path) -> Measurement:
     records = data.records("generalisation-v0")
     trained = {train: sorted((r for r in records if r["train"] == train), key=lambda r: r["seed"])
@@ -313,10 +318,10 @@ SCALE: dict[str, tuple[str, str]] = {
     "phototaxis-v0-paper": (
         "robo-arena bench --tasks phototaxis-v0 --methods ga-seed001-trnn-paper ga-seed001-pnn-paper --seeds 5 "
         "--budget 1200000 --out results/published/phototaxis-v0-paper",
-        "seed 001's own budget (30 genotypes x 200 generations; the presets return after generation 200, the "
-        "agent-step budget never binds first); so far the 3 runs that finished in one session on a shared "
-        "2-core machine (ga-seed001-trnn-paper seeds 0, 1, 3; seeds 2 and 4 and the PNN's 5 were stopped "
-        "unfinished; a PNN run is about 22 CPU minutes, docs/baselines/evolution.md)",
+        "seed 001's own budget (30 genotypes x 200 generations; the presets return after generation 200: "
+        "6,000 episodes of at most 200 steps fit the 1,200,000 agent-steps, and a run whose every episode lasts "
+        "200 steps ends on both at its last step), 5 seeds each as issue 24 asks (seed 001 ran 10): up to 4 "
+        "minutes of CPU a TRNN run, 10-12 a PNN run, beside one other job",
     ),
     "rover-route-v0": (
         "robo-arena bench --tasks rover-route-v0 --methods bbr ga-seed002 --seeds 10 --budget 300000 "
@@ -546,6 +551,15 @@ FINDINGS: tuple[Finding, ...] = (
     Finding("seed001-presel", "seed 001", "pre-selected signs (PRESEL) help",
             "Fig. 3: TRNN_PRESEL_MUTPAR best, TRNN_RND_MUTPAR worst of the controllers studied", ("phototaxis-v0",),
             seed001_presel, evolved_claim=True, differs=(SEED001_BUDGET,)),
+    Finding("seed001-trnn-vs-pnn-paper", "seed 001",
+            "TRNN_PRESEL_MUTPAR evolves better than the PNN (the paper's presets at the paper's budget)",
+            "§3 and Fig. 3: TRNN_PRESEL_MUTPAR the best of the seven FFNN and PNN controllers studied; Fig. 4 "
+            "compares it with the two PNN configurations", ("phototaxis-v0-paper",),
+            seed001_trnn_vs_pnn_paper, evolved_claim=True, differs=(
+                "signs: the TRNN's a-priori signs are ours (a Braitenberg design; the paper does not print its)",
+                "measure: training episodes until 90 % of 20 new layouts are reached (the task's), where seed 001 "
+                "plots fitness per generation of one typical run (Figs 3-4)",
+            )),
     Finding("generalisation", "SPEC §1", "a driver that knows only one track does not generalise",
             "not measurable in the single-track papers", ("generalisation-v0",),
             generalisation),

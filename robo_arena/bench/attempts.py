@@ -14,7 +14,7 @@ A run that is never solved is charged every episode it started. ``docs/tasks/cos
 the rule with a worked example.
 
 A cost budget ``C`` (``robo-arena bench --cost-budget C``) stops a run as soon as its cost can
-no longer come out below ``C`` (:meth:`AttemptLedger.beyond`): a run judged during training
+no longer come out below ``C`` (:meth:`AttemptLedger.cost_budget_spent`): a run judged during training
 once ``C`` episodes have started and none numbered below ``C`` is still running (a later winner
 would be charged ``C`` or more), a run judged by evaluation once ``C`` episodes have started.
 A success by an episode numbered ``C`` or above (while lower ones were still running) is
@@ -54,7 +54,7 @@ class AttemptLedger:
         self.failed += len(numbers)
         self._running_below_budget.difference_update(numbers)
 
-    def beyond(self, winner: int | None, judged_by_evaluation: bool = False) -> bool:
+    def cost_budget_spent(self, winner: int | None, judged_by_evaluation: bool = False) -> bool:
         """Whether the run's cost can no longer come out below ``cost_budget`` (module
         docstring), given ``winner``, the number of the first episode that succeeded (None:
         none yet); always False without a cost budget."""

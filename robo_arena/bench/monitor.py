@@ -31,7 +31,7 @@ beside it.
 Training ends when the task is solved or the budget (in agent-steps) is spent, or, with a
 cost budget (``cost_budget``, in the task's cost units), once the run's cost can no longer come
 out below it (reason ``"cost_budget"``: under the attempts rule
-:meth:`~robo_arena.bench.attempts.AttemptLedger.beyond`, under ``"v0"`` a cost that has reached
+:meth:`~robo_arena.bench.attempts.AttemptLedger.cost_budget_spent`, under ``"v0"`` a cost that has reached
 it); the record is then censored at a cost of at least the cost budget. The step
 (or, for evaluations, the reset) that solves it or spends a budget raises
 :class:`TrainingStopped` after it has been counted, and so does every later call on any of
@@ -400,7 +400,7 @@ class LearningCostMonitor:
         """A monitored environment is about to reset: a due evaluation runs first (it may stop
         training), then one episode is counted."""
         self.check_running()
-        if self._beyond_cost_budget():  # before an evaluation could solve it at that cost
+        if self._cost_budget_spent():  # before an evaluation could solve it at that cost
             self.stop("cost_budget")
         evaluation = self.task.evaluation
         record = self.record
@@ -495,19 +495,19 @@ class LearningCostMonitor:
             self._succeed()
         elif record.agent_steps >= self.budget:
             self.stop("budget")
-        elif self._beyond_cost_budget():
+        elif self._cost_budget_spent():
             self.stop("cost_budget")
 
     def _cost_of_success(self) -> int:
         """The cost the run would be charged if it succeeded now."""
         return self.ledger.charged(self._winner) if self.charges_attempts else self.record.cost
 
-    def _beyond_cost_budget(self) -> bool:
+    def _cost_budget_spent(self) -> bool:
         """Whether the run's cost can no longer come out below the cost budget (module docstring)."""
         if self.cost_budget is None or self.record.solved:
             return False
         if self.charges_attempts:
-            return self.ledger.beyond(self._winner, judged_by_evaluation=self.task.evaluation is not None)
+            return self.ledger.cost_budget_spent(self._winner, judged_by_evaluation=self.task.evaluation is not None)
         return self.record.cost >= self.cost_budget
 
     def evaluations_spent(self, n: int) -> bool:

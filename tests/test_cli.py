@@ -89,6 +89,7 @@ def test_play_writes_an_mp4_with_the_video_extra(tmp_path, capsys):
     (["bench", "--workers", "0", "--executor", "process"], "argument --workers: 0 is not allowed"),
     (["bench", "--budget", "-5"], "argument --budget: -5 is not allowed"),
     (["bench", "--target", "nan"], "argument --target: nan is not allowed; allowed: a finite number"),
+    (["bench", "--cost-budget", "0"], "argument --cost-budget: 0 is not allowed; allowed: a whole number >= 1"),
     (["train", "bbr", "--seed", "-3"], "argument --seed: -3 is not allowed"),
 ])
 def test_bad_numbers_are_refused_by_the_parser(argv, named, capsys):
@@ -158,6 +159,8 @@ def test_unknown_method_is_a_clear_error(capsys):
     (["bench", "--methods", "bbr", "nope"], "unknown method 'nope'"),
     (["bench", "--tasks", "nope-v0"], "unknown task 'nope-v0'"),
     (["train", "bbr", "--task", "hunt-v0", "--target", "1.5"], "allowed: a number from 0 to 1"),
+    (["bench", "--tasks", "race-cars-per-race-v1", "--methods", "random", "--cost-budget", "100"],
+     "cost_budget is not allowed on task race-cars-per-race-v1: it judges its final population"),
 ])
 def test_bad_grid_arguments_are_named_before_any_run_starts(argv, named, tmp_path, capsys):
     out = ["--out", str(tmp_path / "results")] if argv[0] == "bench" else []

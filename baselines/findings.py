@@ -56,7 +56,7 @@ def seed003_cars_per_generation(data: Data, figure: Path) -> Measurement:
 
 def seed003_ga_vs_ppo_v1(data: Data, figure: Path) -> Measurement:
     return compare_costs(data, "race-clean-laps-v1", "ga-seed003-paper", "ppo-kth", figure, "cars charged",
-                         spread=True, worse_folder="race-clean-laps-v1-ppo-kth")
+                         spread=True, worse_folder="race-clean-laps-v1-ppo-kth-20k")
 
 
 def seed003_cars_per_generation_v1(data: Data, figure: Path) -> Measurement:
@@ -461,8 +461,17 @@ SCALE: dict[str, tuple[str, str]] = {
         "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 "
         "--out results/published/race-clean-laps-v1-ppo-kth",
         "PPO with seed 003's kth reward on the task itself (100 clean laps, the harness's 40,000,000 agent-steps), "
-        "seed 003 Table 4.1's 10 seeds; one run at a time beside other jobs, 51 and 92 minutes a run: the seeds "
-        "that finished before the session ended (re-running the command adds the rest; no finding rests on it)",
+        "seed 003 Table 4.1's 10 seeds; one run at a time beside other jobs, 51 and 92 minutes a run: the two "
+        "seeds that finished (no finding rests on it: a censored run at this budget needs about 4 CPU hours, "
+        "so the cell of 10 seeds is race-clean-laps-v1-ppo-kth-20k's, at the GA's cost budget)",
+    ),
+    "race-clean-laps-v1-ppo-kth-20k": (
+        "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 --cost-budget 20000 "
+        "--out results/published/race-clean-laps-v1-ppo-kth-20k",
+        "PPO with seed 003's kth reward on the task itself, seed 003 Table 4.1's 10 seeds, each stopped once its "
+        "cost can no longer come out below 20,000 cars (--cost-budget: the GA cell's 2,000 generations of 10, so "
+        "both methods get the same budget in the cost's units; seed 003's longest PPO run cost 7,054); 12-20 "
+        "minutes of CPU a run, two at a time (docs/tasks/race-clean-laps-v1.md)",
     ),
     "race-sb3-offpolicy": (
         "for s in 1 2 3: robo-arena bench --tasks race-clean-laps-v0 --target 1 --methods sac dqn td3 --seeds $s "
@@ -491,6 +500,9 @@ SEED003_V1_DIFFERS = (
 SEED003_V1_PPO_DIFFERS = SEED003_V1_DIFFERS + (
     "PPO: SB3's with PPO_DEFAULTS[\"race_v0\"] (2 x 8 cars, 256-step rollouts, 2 x 64 tanh networks), not "
     "ML-Agents' PPO, whose settings seed 003 does not give",
+    "budget: both methods stop at a cost of 20,000 cars (the GA after its 2,000 generations of 10, PPO by "
+    "--cost-budget 20000), where seed 003 ran each until 100 clean laps (its longest runs: 18,712 cars for "
+    "the GA, 7,054 for PPO, both below it)",
 )
 HUNT_BUDGET = "budget: 120,000 agent-steps (300 training epochs), not seed 004's 500 generations of 100"
 SEED001_BUDGET = "budget: 300,000 agent-steps, about 50 of seed 001's 200 generations"
@@ -505,7 +517,7 @@ FINDINGS: tuple[Finding, ...] = (
             seed003_cars_per_generation, differs=SEED003_DIFFERS, evolved_claim=True),
     Finding("seed003-ga-vs-ppo-v1", "seed 003", "GA needs fewer crashed cars than PPO (the reconstructed task)",
             "GA 3005 cars (10 runs, 819-6559), PPO 3763 (2934-7054), on their track, 100 clean laps",
-            ("race-clean-laps-v1", "race-clean-laps-v1-ppo-kth"),
+            ("race-clean-laps-v1", "race-clean-laps-v1-ppo-kth-20k"),
             seed003_ga_vs_ppo_v1, differs=SEED003_V1_PPO_DIFFERS, evolved_claim=True),
     Finding("seed003-cars-per-generation-v1", "seed 003", "10 cars a generation beat 5 (the reconstructed task)",
             "GA 3005 cars with 10 cars a generation, 10,851 with 5", ("race-clean-laps-v1",),

@@ -470,7 +470,7 @@ SCALE: dict[str, tuple[str, str]] = {
         "--out results/published/race-clean-laps-v1-ppo-kth-20k",
         "PPO with seed 003's kth reward on the task itself, seed 003 Table 4.1's 10 seeds, each stopped once its "
         "cost can no longer come out below 20,000 cars (--cost-budget: the GA cell's 2,000 generations of 10, so "
-        "both methods get the same budget in the cost's units; seed 003's longest PPO run cost 7,054); 3-20 "
+        "both methods get the same budget in the cost's units; seed 003's longest PPO run cost 7,054); 3-34 "
         "minutes of CPU a run, two at a time (docs/tasks/race-clean-laps-v1.md)",
     ),
     "race-sb3-offpolicy": (

@@ -106,3 +106,26 @@ def test_a_bad_cost_budget_names_what_is_allowed(task, cost_budget, named):
     with pytest.raises(UserError, match=named) as error:
         RunSpec(task, "random", 0, cost_budget=cost_budget).check()
     assert "allowed" in str(error.value)
+
+
+def test_a_cost_budget_on_a_task_judged_by_evaluation_stops_once_that_many_episodes_started():
+    """hunt-v1 is solved between episodes at the cost of every episode started by then: once 3
+    have started the run can no longer cost less, and the 3rd episode's first step stops it
+    (the agent-step budget, 10 epochs, stops a run that misses that)."""
+    import numpy as np
+
+    from robo_arena.bench.monitor import LearningCostMonitor, TrainingStopped
+    from robo_arena.bench.tasks import get_task
+
+    monitor = LearningCostMonitor(get_task("hunt-v1"), budget=2000, cost_budget=3)
+    env = monitor.make_env()
+    resets = 0
+    with pytest.raises(TrainingStopped, match="cost_budget"):
+        while True:
+            env.reset(seed=resets)
+            resets += 1
+            while env.agents:  # robots that stand still: every epoch runs to its time limit
+                env.step({agent: np.zeros(env.action_space(agent).shape) for agent in env.agents})
+    record = monitor.summary()
+    assert resets == 3 and record["stop_reason"] == "cost_budget" and not record["solved"]
+    assert record["cost"] == record["agent_episodes"] == 3 and record["agent_steps"] == 2 * 200 + 1

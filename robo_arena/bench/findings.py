@@ -39,6 +39,7 @@ from scipy import stats
 
 from robo_arena.bench.grid import load_results
 from robo_arena.bench.stats import (
+    budget_pairs,
     compare_success,
     compare_survival,
     iqm,
@@ -288,8 +289,8 @@ def _budgets_text(runs: dict[str, list[dict]]) -> str:
     """"Budget N agent-steps per run", naming each method's budgets where they differ (a cost
     budget too, where a run had one)."""
     def text(records) -> str:
-        budgets = sorted({(r["budget"], r.get("cost_budget")) for r in records}, key=lambda bc: (bc[0], bc[1] or 0))
-        return ", ".join(f"{b:,} agent-steps" + ("" if c is None else f" or a cost of {c:,}") for b, c in budgets)
+        return ", ".join(f"{b:,} agent-steps" + ("" if c is None else f" or a cost of {c:,}")
+                         for b, c in budget_pairs(records))
 
     texts = {name: text(records) for name, records in runs.items()}
     if len(set(texts.values())) == 1:

@@ -321,7 +321,6 @@ class LearningCostMonitor:
     def end_agent_episodes(self, failed, winners=()) -> None:
         """The learner episodes numbered ``failed`` ended without success; ``winners``: the
         numbers of episodes that succeeded in this step (the lowest is the run's winner)."""
-        failed = list(failed)
         if failed:
             self.ledger.fail(failed)
             self.record.attempts = self.ledger.failed
@@ -400,8 +399,6 @@ class LearningCostMonitor:
         """A monitored environment is about to reset: a due evaluation runs first (it may stop
         training), then one episode is counted."""
         self.check_running()
-        if self._cost_budget_spent():  # before an evaluation could solve it at that cost
-            self.stop("cost_budget")
         evaluation = self.task.evaluation
         record = self.record
         if evaluation and record.episodes and record.episodes % evaluation["every"] == 0:

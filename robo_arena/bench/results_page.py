@@ -20,7 +20,7 @@ from pathlib import Path
 from robo_arena.bench.findings import DECISION_RULES, VERDICTS, Data, Finding, Measurement
 from robo_arena.bench.grid import cost_name, load_results
 from robo_arena.bench.registry import registered_findings
-from robo_arena.bench.stats import budgets_apart, summarise
+from robo_arena.bench.stats import budget_pairs, budgets_apart, summarise
 
 FIGURES = "results_figures"
 
@@ -68,12 +68,12 @@ def headline_table(root) -> str:
     ]
     for folder in grid_folders(root):
         results = budgets_apart(load_results(folder))
-        budgets, cost_names = {}, {r["task"]: cost_name(r).replace("_", " ") for r in results}
+        runs, cost_names = {}, {r["task"]: cost_name(r).replace("_", " ") for r in results}
         for r in results:
-            budgets.setdefault((r["task"], r["method"]), set()).add((r["budget"], r.get("cost_budget")))
+            runs.setdefault((r["task"], r["method"]), []).append(r)
         for s in summarise(results):
             budget = ", ".join(f"{b:,}" + ("" if c is None else f" (or a cost of {c:,})")
-                               for b, c in sorted(budgets[(s.task, s.method)], key=lambda bc: (bc[0], bc[1] or 0)))
+                               for b, c in budget_pairs(runs[(s.task, s.method)]))
             median = (f"{s.km_median:,.0f} {cost_names[s.task]}" if s.km_median is not None
                       else f"not reached ({s.censored} censored)")
             if s.km_median is not None and s.censored:

@@ -155,6 +155,12 @@ def probability_of_improvement(a, b) -> float:
     return float(stats.mannwhitneyu(a, b).statistic / (len(a) * len(b)))
 
 
+def budget_pairs(records) -> list[tuple[int, int | None]]:
+    """The distinct ``(budget, cost_budget)`` of ``records`` (cost budget None where a run had
+    none), in order."""
+    return sorted({(r["budget"], r.get("cost_budget")) for r in records}, key=lambda bc: (bc[0], bc[1] or 0))
+
+
 def budget_label(result: dict) -> str:
     """``budget N`` (agent-steps), with ``, cost budget C`` where the run had one."""
     label = f"budget {result['budget']:,}"

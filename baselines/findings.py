@@ -457,6 +457,23 @@ SCALE: dict[str, tuple[str, str]] = {
         "11-16 minutes of CPU a run beside one other job: the runs that finished (re-running the command adds the "
         "rest; no finding rests on it)",
     ),
+    "hunt-v1-paper": (
+        "robo-arena bench --tasks hunt-v1 --methods coevolution-seed004-paper coevolution-seed004-paper-d10 "
+        "--seeds 5 --budget 10000000 --out results/published/hunt-v1-paper",
+        "seed 004's co-evolution as the paper ran it (issue 24) at 10,000,000 agent-steps, an eighth of its run's "
+        "80,000,000 (500 generations of 200 pairings x 4 epochs x 200 cycles; about 1.3 % at depth 10), a budget "
+        "that fits the 2 CPU hours a run that issue 24 allows (85 minutes a run; why not more: "
+        "docs/baselines/evolution.md); the runs that finished (re-running the command adds the rest; no finding "
+        "rests on it)",
+    ),
+    "rover-route-v0-paper": (
+        "robo-arena bench --tasks rover-route-v0 --methods ga-seed002-paper --seeds 5 --budget 3300000 "
+        "--out results/published/rover-route-v0-paper",
+        "seed 002's GA as its text describes it at the paper's own budget (100 generations of 80 genomes, each "
+        "in both beacon states: 16,000 episodes of at most 200 actions of 300 ms; the preset returns after "
+        "generation 100, before the 3,300,000 agent-steps), 5 seeds as issue 24 asks; 19-20 minutes of CPU a run "
+        "beside one other job",
+    ),
     "race-clean-laps-v1-ppo-kth": (
         "robo-arena bench --tasks race-clean-laps-v1 --methods ppo-kth --seeds 10 "
         "--out results/published/race-clean-laps-v1-ppo-kth",

@@ -454,8 +454,7 @@ SCALE: dict[str, tuple[str, str]] = {
         "--seeds 5 --out results/published/race-cars-per-race-v2-paper",
         "seed 000's RankGA as Table 3 reads (and its other reading) at the paper's own budget, 40 generations "
         "(6,480 cars, 8 a race), on the task that reconstructs its set-up (issue 24); 5 seeds as the issue asks, "
-        "11-16 minutes of CPU a run beside one other job: the runs that finished (re-running the command adds the "
-        "rest; no finding rests on it)",
+        "11-17 minutes of CPU a run beside one other job (no finding rests on it)",
     ),
     "hunt-v1-paper": (
         "robo-arena bench --tasks hunt-v1 --methods coevolution-seed004-paper coevolution-seed004-paper-d10 "

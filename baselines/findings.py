@@ -470,7 +470,7 @@ SCALE: dict[str, tuple[str, str]] = {
         "--out results/published/rover-route-v0-paper",
         "seed 002's GA as its text describes it at the paper's own budget (100 generations of 80 genomes, each "
         "in both beacon states: 16,000 episodes of at most 200 actions of 300 ms; the preset returns after "
-        "generation 100, before the 3,300,000 agent-steps), 5 seeds as issue 24 asks; 19-20 minutes of CPU a run "
+        "generation 100, before the 3,300,000 agent-steps), 5 seeds as issue 24 asks; 19-21 minutes of CPU a run "
         "beside one other job",
     ),
     "race-clean-laps-v1-ppo-kth": (

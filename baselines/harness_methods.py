@@ -401,9 +401,9 @@ class CoevolutionMethod:
         rng = np.random.default_rng(seed)
         coevolution = self.coevolution(network.n_params, rng)
         hall_of_fame = coevolution.hof_a if role == "predator" else coevolution.hof_b
-        monitor.register_controller(
-            lambda: GenomeRobot(network, hall_of_fame[-1] if hall_of_fame else np.zeros(network.n_params))
-        )
+        champion = lambda: hall_of_fame[-1] if hall_of_fame else np.zeros(network.n_params)  # noqa: E731
+        monitor.register_controller(lambda: GenomeRobot(network, champion()),
+                                    key=lambda: np.asarray(champion(), float).tobytes())
         epoch = 0
         while self.generations is None or coevolution.generation < self.generations:
             results = []

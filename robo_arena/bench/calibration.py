@@ -150,14 +150,17 @@ class _CalibrationMonitor:
         self._bounds = (space.low, space.high)
         return env
 
-    def register_controller(self, source) -> None:
+    def register_controller(self, source, key=None) -> None:
         evaluations = iter(range(2**31))
 
         def noisy():
             rng = np.random.default_rng([int(self.rng.integers(2**31)), next(evaluations)])
             return _NoisyController(source(), _NoisyObservations(self.sigma, *self._bounds, rng))
 
-        self.monitor.register_controller(noisy if self.sigma else source)
+        if self.sigma:  # noisy observations differ at every evaluation: no score is reused
+            self.monitor.register_controller(noisy)
+        else:
+            self.monitor.register_controller(source, key)
 
     def check_stop(self) -> None:
         record = self.monitor.record

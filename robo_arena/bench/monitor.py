@@ -270,6 +270,8 @@ class LearningCostMonitor:
         self._next_sample = 0
         self._watchers: list = []
         self._controller_source = None
+        self._controller_key = None
+        self._evaluated = None
         self._calls_seen = simulation_calls()  # every env call up to here is accounted for
         self.env_choices: dict = {}  # the tunable arguments of the method's latest environment
         self.race_outcomes = RaceOutcomes(task.extra.get("population")) if task.success in RACE_SUCCESS else None
@@ -327,13 +329,24 @@ class LearningCostMonitor:
         if winners and self._winner is None:
             self._winner = min(winners)
 
-    def register_controller(self, source) -> None:
+    def register_controller(self, source, key=None) -> None:
         """For tasks judged by evaluation: ``source()`` returns the method's current controller,
         which the monitor evaluates every ``task.evaluation["every"]`` training episodes.
-        A method that registers none can never be judged successful."""
+        A method that registers none can never be judged successful.
+
+        ``key`` (optional, a zero-argument callable): a value, compared with ``==`` (bytes, say
+        the genome's), that is equal at two evaluations only if ``source()`` gives controllers
+        that act alike. The evaluation's epochs are fixed by the task, so while the key (and the
+        method's environment choices) stay the same the score would be the same: the monitor
+        records the previous evaluation's score again rather than replaying its epochs. The
+        record is the one a run without ``key`` writes; only its CPU time is smaller."""
         if not callable(source):
             raise TypeError(f"register_controller takes a zero-argument callable, got {source!r}")
+        if key is not None and not callable(key):
+            raise TypeError(f"register_controller's key must be a zero-argument callable or None, got {key!r}")
         self._controller_source = source
+        self._controller_key = key
+        self._evaluated = None  # (key, environment choices, score) of the latest evaluation played
 
     def watch(self, watcher) -> None:
         """Call ``watcher(record)`` (the :class:`CostRecord`, to read only) at each curve sample,
@@ -415,10 +428,15 @@ class LearningCostMonitor:
         # its action type), everything else as the task fixes it
         task = dataclasses.replace(self.task, env_kwargs={**self.task.env_kwargs, **self.env_choices})
         controller = self._controller_source()
-        try:
-            score = float(evaluator(task)(task, controller, spec["epochs"], spec["seed"]))
-        finally:
-            self._account_calls()
+        key = None if self._controller_key is None else self._controller_key()
+        if key is not None and self._evaluated is not None and self._evaluated[:2] == (key, self.env_choices):
+            score = self._evaluated[2]  # the same controller on the same epochs: the same score
+        else:
+            try:
+                score = float(evaluator(task)(task, controller, spec["epochs"], spec["seed"]))
+            finally:
+                self._account_calls()
+            self._evaluated = None if key is None else (key, dict(self.env_choices), score)
         record.evaluations.append((record.episodes, record.agent_steps, record.cost, score))
         record.best_progress = max(record.best_progress, score)
         record.wall_time = time.perf_counter() - self._started

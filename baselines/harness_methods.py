@@ -401,9 +401,11 @@ class CoevolutionMethod:
         rng = np.random.default_rng(seed)
         coevolution = self.coevolution(network.n_params, rng)
         hall_of_fame = coevolution.hof_a if role == "predator" else coevolution.hof_b
-        champion = lambda: hall_of_fame[-1] if hall_of_fame else np.zeros(network.n_params)  # noqa: E731
-        monitor.register_controller(lambda: GenomeRobot(network, champion()),
-                                    key=lambda: np.asarray(champion(), float).tobytes())
+        def champion() -> np.ndarray:
+            return np.asarray(hall_of_fame[-1] if hall_of_fame else np.zeros(network.n_params), float)
+
+        # keyed by the genome: an unchanged champion's score is recorded again, not replayed
+        monitor.register_controller(lambda: GenomeRobot(network, champion()), key=lambda: champion().tobytes())
         epoch = 0
         while self.generations is None or coevolution.generation < self.generations:
             results = []

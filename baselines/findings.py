@@ -461,9 +461,8 @@ SCALE: dict[str, tuple[str, str]] = {
         "--seeds 5 --budget 10000000 --out results/published/hunt-v1-paper",
         "seed 004's co-evolution as the paper ran it (issue 24) at 10,000,000 agent-steps, an eighth of its run's "
         "80,000,000 (500 generations of 200 pairings x 4 epochs x 200 cycles; about 1.3 % at depth 10), a budget "
-        "that fits the 2 CPU hours a run that issue 24 allows (85 minutes a run; why not more: "
-        "docs/baselines/evolution.md); the runs that finished (re-running the command adds the rest; no finding "
-        "rests on it)",
+        "that fits the 2 CPU hours a run that issue 24 allows (24-85 CPU minutes a run; why not more: "
+        "docs/baselines/evolution.md); 5 seeds of each depth (no finding rests on it)",
     ),
     "rover-route-v0-paper": (
         "robo-arena bench --tasks rover-route-v0 --methods ga-seed002-paper --seeds 5 --budget 3300000 "
